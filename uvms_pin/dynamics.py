@@ -21,7 +21,6 @@ import pinocchio as pin
 
 from .contact import ContactModel
 from .hydrodynamics import HydroData, HydroModel, hydro_wrenches
-from .kinematics import quaternion_to_rotation
 
 
 class Dynamics:
@@ -51,12 +50,13 @@ class Dynamics:
         self.MA_blk = np.zeros((6 * nb, 6 * nb))     # blockdiag(M_A,b)
         for b in range(nb):
             self.MA_blk[6 * b:6 * b + 6, 6 * b:6 * b + 6] = hydro.M_A[b]
-        self.R_v = np.eye(3)
-        self.axes_world = np.zeros((3, 2))
-        self.axes_body = np.zeros((nb, 3, 2))
-        self.nu_b = np.zeros((nb, 6))
-        self._nu_flat = self.nu_b.reshape(-1)
-        self.a_bias = np.zeros((nb, 6))
+        self.free_flyer = next(j for j in range(1, self.model.njoints)
+                               if self.model.joints[j].shortname() == "JointModelFreeFlyer")
+        self.axes_world = np.zeros((3, 2))           # [R_v^T v_c, R_v^T e_z]
+        hd = self.hdata
+        self.nu_b = hd.nu                            # body twists (nu_r after hydro_wrenches)
+        self.a_bias = hd.a_bias
+        self._a_bias_rows = list(hd.a_bias)
         self.w_buoyancy = np.zeros((nb, 6))
         self.w_total = np.zeros((nb, 6))
         self.frame_ids = [int(f) for f in hydro.frame_ids]
@@ -84,26 +84,27 @@ class Dynamics:
         pin.forwardKinematics(model, data, q, v, self.zero_nv)
         pin.updateFramePlacements(model, data)
         pin.computeJointJacobians(model, data)
-        J_b, a_bias = self.J_b, self.a_bias
+        J_b, a_rows = self.J_b, self._a_bias_rows
         for b, fid in enumerate(self.frame_ids):
             J_b[b] = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
-            a_bias[b] = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
-        np.matmul(self.J_all, v, out=self._nu_flat)
-        # vehicle attitude R_v from the quaternion; each body's R_b^T = J_b[w, w_v] R_v^T,
-        # because body b's angular velocity is R_b^T R_v w_v + (joint terms)
-        quaternion_to_rotation(q[3:7], out=self.R_v)
+            a_rows[b][:] = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
+        np.matmul(J_b, v, out=self.nu_b)
 
     def _body_axes(self, current: np.ndarray) -> None:
-        """R_b^T e_z and R_b^T v_c of every body, as columns 0 and 1 of ``axes_body``."""
-        self.axes_world[:, 0] = self.R_v[2]             # R_v^T e_z
-        np.matmul(current, self.R_v, out=self.axes_world[:, 1])   # R_v^T v_c
-        np.matmul(self.J_b[:, 3:6, 3:6], self.axes_world, out=self.axes_body)
+        """R_b^T v_c and R_b^T e_z of every body, into the hydrodynamic vector b.
+
+        Body b's angular velocity is R_b^T R_v w_v + (joint terms), so the free flyer's
+        angular block of J_b is R_b^T R_v, and R_b^T x = J_b[w, w_v] (R_v^T x).
+        """
+        R_v = self.data.oMi[self.free_flyer].rotation
+        np.matmul(current, R_v, out=self.axes_world[:, 0])
+        self.axes_world[:, 1] = R_v[2]
+        np.matmul(self.J_b[:, 3:6, 3:6], self.axes_world, out=self.hdata.axes)
 
     def _hydro_wrenches(self, current: np.ndarray) -> None:
         """Per-body hydrodynamic wrenches (link frames) into ``w_total``; see module doc."""
         self._body_axes(current)
-        hydro_wrenches(self.hdata, self.nu_b, self.axes_body[:, :, 1], self.axes_body[:, :, 0],
-                       self.a_bias, self.w_total)
+        hydro_wrenches(self.hdata, self.w_total)
 
     def _load_fext(self, wrenches: np.ndarray) -> None:
         np.matmul(self.X_dual, wrenches.reshape(-1), out=self.joint_wrench)
@@ -158,7 +159,8 @@ class Dynamics:
         """g(q, R): weight minus buoyancy, generalized (eq. 6)."""
         self._kinematics(q, self.zero_nv)
         self._body_axes(np.zeros(3))
-        np.matmul(self.hdata.L_buoyancy, self.axes_body[:, :, :1], out=self.w_buoyancy[:, :, None])
+        np.matmul(self.hdata.L_buoyancy, self.hdata.z_body[:, :, None],
+                  out=self.w_buoyancy[:, :, None])
         self._load_fext(self.w_buoyancy)
         return pin.rnea(self.model, self.data, q, self.zero_nv, self.zero_nv,
                         self.fext).copy()

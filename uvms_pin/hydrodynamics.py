@@ -377,82 +377,86 @@ def _cross_force(a: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 class HydroData:
-    """Precomputed maps and scratch arrays for :func:`hydro_wrenches`.
+    """Precomputed map and scratch arrays for :func:`hydro_wrenches`.
 
-    Every term of the hydrodynamic wrench of a body is linear or bilinear in
-    z = [nu_r (6), nu_c (3), z_body (3), a_bias (6)], so all bodies are computed with two
-    batched matrix products:  w = Q (z_9 (x) z_9) + L z - diag(d_q) |nu_r| nu_r, where
+    Every term of the hydrodynamic wrench of a body is bilinear in two per-body vectors,
 
-    * Q holds -C_A(nu_r) nu_r = -nu_r x* (M_A nu_r) (Fossen 2011, eq. 6.43) and the current
-      term -M_A [w x nu_c; 0];
-    * L holds -D_l nu_r, the buoyancy -rho g V [z_body; r_b x z_body] (Fossen eq. 4.6) and
-      -M_A a_bias.
+        a = [nu_r (6), |nu_r| (6), 1],   b = [nu_r (6), nu_c (3), z_body (3), a_bias (6)],
 
-    Terms switched off are zero blocks.
+    so all bodies take one outer product and one batched product, w = Q (a (x) b):
+
+    * -C_A(nu_r) nu_r = -nu_r x* (M_A nu_r) (Fossen 2011, eq. 6.43) and the current term
+      -M_A [w x nu_c; 0] are the (nu_r, nu_r) and (nu_r, nu_c) blocks;
+    * -diag(d_q) |nu_r| nu_r is the (|nu_r|, nu_r) block;
+    * -D_l nu_r, the buoyancy -rho g V [z_body; r_b x z_body] (Fossen eq. 4.6) and
+      -M_A a_bias are the (1, b) block.
+
+    Terms switched off are zero blocks.  :attr:`b` is filled by the caller (the
+    :class:`~uvms_pin.dynamics.Dynamics` writes the body twists, axes and bias
+    accelerations straight into it).
     """
 
+    NA, NB = 13, 18
+
     def __init__(self, model: HydroModel) -> None:
-        nb = model.nb
-        self.Q = np.zeros((nb, 6, 81))
-        self.L = np.zeros((nb, 6, 18))
+        nb, na, nbv = model.nb, self.NA, self.NB
+        Q = np.zeros((nb, 6, na, nbv))
         self.L_buoyancy = np.zeros((nb, 6, 3))
         added = model.effective("added_mass")
-        eye = np.eye(9)
+        eye = np.eye(6)
         for b in range(nb):
             M_A = model.M_A[b]
-            Q = np.zeros((6, 9, 9))
             if added and model.effective("added_mass_coriolis"):
                 for i in range(6):
                     for j in range(6):
-                        Q[:, i, j] = -_cross_force(eye[i, :6], M_A @ eye[j, :6])
+                        Q[b, :, i, j] = -_cross_force(eye[i], M_A @ eye[j])
             if added and model.effective("current"):
-                for i in range(3, 6):
-                    for j in range(6, 9):
-                        rate = np.concatenate([np.cross(eye[i, 3:6], eye[j, 6:9]), np.zeros(3)])
-                        Q[:, i, j] -= M_A @ rate
-            self.Q[b] = Q.reshape(6, 81)
+                for i in range(3):          # angular velocity w_i
+                    for j in range(3):      # current nu_c,j
+                        rate = np.concatenate([np.cross(eye[i, :3], eye[j, :3]), np.zeros(3)])
+                        Q[b, :, 3 + i, 6 + j] -= M_A @ rate
+            if model.effective("quadratic_damping"):
+                for k in range(6):
+                    Q[b, k, 6 + k, k] = -model.d_q[b, k]
             if model.effective("linear_damping"):
-                self.L[b, :, :6] = -model.D_l[b]
+                Q[b, :, 12, :6] = -model.D_l[b]
             if model.effective("buoyancy"):
                 r = model.r_b[b]
                 S = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
                 self.L_buoyancy[b] = -model.buoyancy[b] * np.vstack([np.eye(3), S])
-                self.L[b, :, 9:12] = self.L_buoyancy[b]
+                Q[b, :, 12, 9:12] = self.L_buoyancy[b]
             if added:
-                self.L[b, :, 12:] = -M_A
-        self.quadratic = model.effective("quadratic_damping")
+                Q[b, :, 12, 12:] = -M_A
+        self.Q = Q.reshape(nb, 6, na * nbv)
         self.current = model.effective("current")
-        self.d_q = model.d_q
-        self.z = np.zeros((nb, 18))
-        self.zz = np.zeros((nb, 9, 9))
-        self.out_q = np.zeros((nb, 6, 1))
-        self.out_l = np.zeros((nb, 6, 1))
+        self.a = np.zeros((nb, na))
+        self.a[:, 12] = 1.0
+        self.b = np.zeros((nb, nbv))
+        self.ab = np.zeros((nb, na, nbv))
+        self._ab_col = self.ab.reshape(nb, na * nbv, 1)
+        # named views of b
+        self.nu = self.b[:, :6]
+        self.nu_c = self.b[:, 6:9]
+        self.z_body = self.b[:, 9:12]
+        self.a_bias = self.b[:, 12:]
+        self.axes = self.b[:, 6:12].reshape(nb, 2, 3).transpose(0, 2, 1)  # [nu_c z_body]
+        self._nu_lin, self._abs_nu, self._a_nu = self.b[:, :3], self.a[:, 6:12], self.a[:, :6]
 
 
-def hydro_wrenches(hdata: HydroData, nu_b: np.ndarray, nu_c: np.ndarray,
-                   z_body: np.ndarray, a_bias: np.ndarray, out: np.ndarray) -> None:
+def hydro_wrenches(hdata: HydroData, out: np.ndarray) -> None:
     """All hydrodynamic wrenches of the bodies, link frames, (nb, 6) into ``out``.
 
-    Args:
-        nu_b: body twists nu (nb, 6).
-        nu_c: current's linear velocity in each body's axes, R_b^T v_c (nb, 3).
-        z_body: inertial z axis in each body's axes, R_b^T e_z (nb, 3).
-        a_bias: Jdot_b zeta, the bodies' spatial accelerations at zeta_dot = 0 (nb, 6).
+    ``hdata.b`` must hold, per body, the twist nu (6), the current's linear velocity in the
+    body's axes R_b^T v_c (3), the inertial z axis in the body's axes R_b^T e_z (3), and
+    Jdot_b zeta, the spatial acceleration at zeta_dot = 0 (6).  Its first 6 columns are
+    turned into nu_r = nu - [nu_c; 0] in place.
 
-    ``out`` = -M_A (a_bias + [w x nu_c; 0]) - C_A(nu_r) nu_r - D(nu_r) nu_r + buoyancy, with
-    nu_r = nu_b - [nu_c; 0] (see :class:`HydroData`).
+    ``out`` = -M_A (a_bias + [w x nu_c; 0]) - C_A(nu_r) nu_r - D(nu_r) nu_r + buoyancy
+    (see :class:`HydroData`).
     """
-    z = hdata.z
-    z[:, :6] = nu_b
     if hdata.current:
-        z[:, :3] -= nu_c
-        z[:, 6:9] = nu_c
-    z[:, 9:12] = z_body
-    z[:, 12:] = a_bias
-    np.multiply(z[:, :9, None], z[:, None, :9], out=hdata.zz)
-    np.matmul(hdata.Q, hdata.zz.reshape(-1, 81, 1), out=hdata.out_q)
-    np.matmul(hdata.L, z[:, :, None], out=hdata.out_l)
-    np.add(hdata.out_q[:, :, 0], hdata.out_l[:, :, 0], out=out)
-    if hdata.quadratic:
-        nu_r = z[:, :6]
-        out -= hdata.d_q * np.abs(nu_r) * nu_r
+        hdata._nu_lin -= hdata.nu_c
+    np.copyto(hdata._a_nu, hdata.nu)
+    np.abs(hdata.nu, out=hdata._abs_nu)
+    np.multiply(hdata.a[:, :, None], hdata.b[:, None, :], out=hdata.ab)
+    np.matmul(hdata.Q, hdata._ab_col, out=out[:, :, None])
