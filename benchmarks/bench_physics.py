@@ -64,7 +64,26 @@ def main() -> None:
         pin.aba(model, data, q, v, tau)
         pin.computeJointJacobians(model, data, q)
 
+    dmodel, ddata, zero = dyn.model, dyn.model.createData(), np.zeros(system.nv)
+    tip = system.end_effector_frame
+
+    def pinocchio_calls():
+        """The Pinocchio calls one evaluation makes, with nothing around them."""
+        pin.forwardKinematics(dmodel, ddata, q, v, zero)
+        pin.updateFramePlacements(dmodel, ddata)
+        pin.computeJointJacobians(dmodel, ddata)
+        for fid in dyn.frame_ids:
+            pin.getFrameJacobian(dmodel, ddata, fid, pin.LOCAL)
+            pin.getFrameAcceleration(dmodel, ddata, fid, pin.LOCAL)
+        pin.rnea(dmodel, ddata, q, v, zero, dyn.fext)
+        pin.getFrameJacobian(dmodel, ddata, tip, pin.LOCAL_WORLD_ALIGNED)
+        pin.crba(dmodel, ddata, q)
+        pin.cholesky.decompose(dmodel, ddata)
+        pin.cholesky.solve(dmodel, ddata, zero)
+
     rows = [("floor: aba + computeJointJacobians", timed(floor, number, repeat))]
+    rows.append(("the Pinocchio calls of one evaluation, alone",
+                 timed(pinocchio_calls, number, repeat)))
     rows.append(("uvms_pin: one dynamics evaluation (4 bodies, contact)",
                  timed(lambda: dyn.evaluate(q, v, tau, current), number, repeat)))
     sims = {}
