@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from .contact import ContactModel
 from .hydrodynamics import HydroData, HydroModel, hydro_wrenches
+from .pinocchio_views import Stacked
 
 
 class Dynamics:
@@ -56,7 +57,6 @@ class Dynamics:
         hd = self.hdata
         self.nu_b = hd.nu                            # body twists (nu_r after hydro_wrenches)
         self.a_bias = hd.a_bias
-        self._a_bias_rows = list(hd.a_bias)
         self.w_buoyancy = np.zeros((nb, 6))
         self.w_total = np.zeros((nb, 6))
         self.frame_ids = [int(f) for f in hydro.frame_ids]
@@ -73,10 +73,32 @@ class Dynamics:
         for _ in range(self.model.njoints):
             self.fext.append(pin.Force.Zero())
         self.fext_views = [self.fext[j].vector for j in self.used_joints]
+        self._views(nb)
         self.joint_wrench = np.zeros(6 * len(self.used_joints))
         self.rhs = np.zeros(nv)
         self.zeta_dot = np.zeros(nv)
         self.tip_frame: int | None = None
+
+    def _views(self, nb: int) -> None:
+        """Read R_v and the bias accelerations from Pinocchio's data without a call per body,
+        and write the wrenches straight into ``fext`` when each link is its joint's frame."""
+        self._R_v = Stacked(self.data.oMi, [self.free_flyer], lambda m: m.rotation)
+        self._R_v_row = self._R_v.array[0]
+        self._fext_direct = False
+        if not nb:
+            return
+        joints = self.parent_joints.tolist()
+        placements = [self.model.frames[f].placement for f in self.frame_ids]
+        # a_f = Ad(fMi) a_i: data.a[i] is joint i's spatial acceleration (local frame)
+        self._a_joints = Stacked(self.data.a, joints, lambda m: m.vector)
+        self._X_acc = None
+        if not all(P.isIdentity() for P in placements):
+            self._X_acc = np.array([P.inverse().toActionMatrix() for P in placements])
+        if self._X_acc is None and len(set(joints)) == nb:
+            fext = Stacked(self.fext, joints, lambda f: f.vector, writeable=True)
+            if fext.direct:
+                self.w_total = fext.array
+                self._fext_direct = True
 
     # ------------------------------------------------------------------ stages
     def _kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -84,11 +106,18 @@ class Dynamics:
         pin.forwardKinematics(model, data, q, v, self.zero_nv)
         pin.updateFramePlacements(model, data)
         pin.computeJointJacobians(model, data)
-        J_b, a_rows = self.J_b, self._a_bias_rows
+        J_b = self.J_b
         for b, fid in enumerate(self.frame_ids):
             J_b[b] = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
-            a_rows[b][:] = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
+        if not self.frame_ids:
+            return
         np.matmul(J_b, v, out=self.nu_b)
+        acc = self._a_joints
+        acc.refresh()
+        if self._X_acc is None:
+            np.copyto(self.a_bias, acc.array)
+        else:
+            np.matmul(self._X_acc, acc.array[:, :, None], out=self.a_bias[:, :, None])
 
     def _body_axes(self, current: np.ndarray) -> None:
         """R_b^T v_c and R_b^T e_z of every body, into the hydrodynamic vector b.
@@ -96,7 +125,8 @@ class Dynamics:
         Body b's angular velocity is R_b^T R_v w_v + (joint terms), so the free flyer's
         angular block of J_b is R_b^T R_v, and R_b^T x = J_b[w, w_v] (R_v^T x).
         """
-        R_v = self.data.oMi[self.free_flyer].rotation
+        self._R_v.refresh()
+        R_v = self._R_v_row
         np.matmul(current, R_v, out=self.axes_world[:, 0])
         self.axes_world[:, 1] = R_v[2]
         np.matmul(self.J_b[:, 3:6, 3:6], self.axes_world, out=self.hdata.axes)
@@ -107,6 +137,8 @@ class Dynamics:
         hydro_wrenches(self.hdata, self.w_total)
 
     def _load_fext(self, wrenches: np.ndarray) -> None:
+        if wrenches is self.w_total and self._fext_direct:
+            return  # hydro_wrenches wrote them into fext already
         np.matmul(self.X_dual, wrenches.reshape(-1), out=self.joint_wrench)
         for row, view in enumerate(self.fext_views):
             view[:] = self.joint_wrench[6 * row:6 * row + 6]

@@ -19,7 +19,6 @@ z_i = R_i^T e_z (gravity direction in the body frame).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -33,6 +32,7 @@ from ..dynamics import Dynamics
 from ..errors import ConfigError, close_matches
 from ..hydrodynamics import cross_rows
 from ..kinematics import quaternion_to_rotation
+from ..pinocchio_views import Stacked
 from .base import MotionController, MotionReference, register_motion_controller
 
 if TYPE_CHECKING:
@@ -184,51 +184,6 @@ def attitude_error(Rt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _QUAT_INDEX = np.array([0, 4, 8, 7, 2, 3, 5, 6, 1])
 
 
-class _Stacked:
-    """A (k, ...) array over elements of a Pinocchio std::vector (data.oMi, data.v, ...).
-
-    Pinocchio stores them contiguously with a fixed stride, so ``array`` is normally a
-    zero-copy strided view: :meth:`refresh` and :meth:`flush` are then no-ops.  If the
-    layout check fails, ``array`` is a buffer copied from (refresh) or to (flush) the
-    per-element views.
-    """
-
-    def __init__(self, seq, indices: Sequence[int], get: Callable, writeable: bool = False):
-        self.views = [get(seq[i]) for i in indices]
-        self.direct = False
-        self.array = self._strided(writeable)
-        if self.array is None:
-            self.array = np.array(self.views)
-        else:
-            self.direct = True
-
-    def _strided(self, writeable: bool) -> np.ndarray | None:
-        views = self.views
-        first = views[0]
-        addr = [v.__array_interface__["data"][0] for v in views]
-        step = addr[1] - addr[0] if len(views) > 1 else first.itemsize * first.size
-        if any(v.shape != first.shape or v.strides != first.strides or v.dtype != first.dtype
-               for v in views) or any(b - a != step for a, b in itertools.pairwise(addr)):
-            return None
-        out = np.lib.stride_tricks.as_strided(first, shape=(len(views), *first.shape),
-                                              strides=(step, *first.strides),
-                                              writeable=writeable)
-        if not all(np.shares_memory(out[k], v) and np.array_equal(out[k], v)
-                   for k, v in enumerate(views)):
-            return None
-        return out
-
-    def refresh(self) -> None:
-        if not self.direct:
-            for k, v in enumerate(self.views):
-                self.array[k] = v
-
-    def flush(self) -> None:
-        if not self.direct:
-            for k, v in enumerate(self.views):
-                v[:] = self.array[k]
-
-
 def _check_tree(system: System, plugin: str) -> None:
     model = system.model
     if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
@@ -275,11 +230,11 @@ class RestoringModel:
         self.nb = self.model.njoints - 1
         self.theta = restoring_parameters(system)
         bodies = range(1, self.model.njoints)
-        self.R = _Stacked(self.data.oMi, bodies, lambda m: m.rotation)
+        self.R = Stacked(self.data.oMi, bodies, lambda m: m.rotation)
         self.fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self.fext.append(pin.Force.Zero())
-        self.f = _Stacked(self.fext, bodies, lambda f: f.vector, writeable=True)
+        self.f = Stacked(self.fext, bodies, lambda f: f.vector, writeable=True)
         self.zero = np.zeros(self.model.nv)
         self._cross_a = np.zeros((self.nb, 3))
 
@@ -647,13 +602,13 @@ class VirtualDecompositionController(MotionController):
         bodies = range(1, model.njoints)
         d, dr = self.data, self.data_ref
         self._views = [
-            _Stacked(d.oMi, bodies, lambda m: m.rotation),
-            _Stacked(d.oMi, bodies, lambda m: m.translation),
-            _Stacked(d.v, bodies, lambda m: m.vector),
-            _Stacked(dr.oMi, bodies, lambda m: m.rotation),
-            _Stacked(dr.oMi, bodies, lambda m: m.translation),
-            _Stacked(dr.v, bodies, lambda m: m.vector),
-            _Stacked(dr.a, bodies, lambda m: m.vector)]
+            Stacked(d.oMi, bodies, lambda m: m.rotation),
+            Stacked(d.oMi, bodies, lambda m: m.translation),
+            Stacked(d.v, bodies, lambda m: m.vector),
+            Stacked(dr.oMi, bodies, lambda m: m.rotation),
+            Stacked(dr.oMi, bodies, lambda m: m.translation),
+            Stacked(dr.v, bodies, lambda m: m.vector),
+            Stacked(dr.a, bodies, lambda m: m.vector)]
         (self.R, self.p, self.v, self.R_r, self.p_r, self.v_r, self.a_r) = (
             st.array for st in self._views)
         self._copies = [st for st in self._views if not st.direct]
@@ -662,7 +617,7 @@ class VirtualDecompositionController(MotionController):
         self.fext = pin.StdVec_Force()
         for _ in range(model.njoints):
             self.fext.append(pin.Force.Zero())
-        self._fext = _Stacked(self.fext, bodies, lambda f: f.vector, writeable=True)
+        self._fext = Stacked(self.fext, bodies, lambda f: f.vector, writeable=True)
         # --------------------------------------------------------------- scratch
         self.Rt = np.zeros((nb, 3, 3))        # R_i^T R_d,i
         self.e = np.zeros((nb, 6))            # eq. 22
