@@ -339,3 +339,29 @@ def test_sphere_estimate_is_exact():
 
     np.testing.assert_allclose(ellipsoid_added_mass(0.3, 0.3, 0.3, RHO)[:3],
                                0.5 * RHO * 4 / 3 * np.pi * 0.3 ** 3, rtol=1e-10)
+
+
+@pytest.mark.parametrize("config", ["paper_release.yaml", "bravo7_on_paper_box.yaml"])
+def test_views_of_pinocchio_data_match_its_per_frame_calls(config, rng):
+    """The evaluation reads bias accelerations through strided views of data.a (links that
+    are their joint's frame) or Ad(fMi) data.a[i] (the Bravo 7's merged links), and writes
+    the wrenches into fext: both must equal Pinocchio's per-frame getFrameAcceleration, and
+    rnea's fext term must equal -sum_b J_b^T w_b (exact up to rounding)."""
+    from .conftest import ROOT
+
+    system = uvms_pin.load_system(ROOT / "configs" / config)
+    dyn = Simulator(system).dynamics
+    for _ in range(3):
+        state = _random_state(system, rng, speed=1.0)
+        dyn.evaluate(state.q_pin, state.v, np.zeros(system.nv), np.array([0.2, -0.1, 0.05]))
+        expected = np.array([pin.getFrameAcceleration(dyn.model, dyn.data, f, pin.LOCAL).vector
+                             for f in dyn.frame_ids])
+        scale = np.abs(expected).max()
+        np.testing.assert_allclose(dyn.a_bias, expected, rtol=0, atol=1e-12 * scale)
+        wrenches = dyn.w_total.copy()
+        zero = np.zeros(system.nv)
+        with_fext = pin.rnea(dyn.model, dyn.data, state.q_pin, state.v, zero, dyn.fext)
+        without = pin.rnea(dyn.model, dyn.data, state.q_pin, state.v, zero)
+        mapped = sum(dyn.J_b[b].T @ wrenches[b] for b in range(len(dyn.frame_ids)))
+        np.testing.assert_allclose(with_fext - without, -mapped, rtol=0,
+                                   atol=1e-12 * np.abs(mapped).max())
