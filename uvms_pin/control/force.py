@@ -55,6 +55,10 @@ class _ExplicitForce(ForceScheme):
         self._out = ForceOutput(np.zeros(nv), np.zeros(nv))
         self._fd_key: np.ndarray | None = None
         self._direction = np.zeros(3)
+        self._fd_list = [0.0, 0.0, 0.0]
+        self._n_list = [0.0, 0.0, 0.0]
+        self._integral = [0.0, 0.0, 0.0]
+        self._telemetry: dict[str, np.ndarray] | None = None
 
     def reset(self, state) -> None:
         self.integral[:] = 0.0
@@ -62,40 +66,58 @@ class _ExplicitForce(ForceScheme):
         self.u_F[:] = 0.0
         self.in_contact = False
         self.resets = 0
+        self._integral = [0.0, 0.0, 0.0]
 
-    def _update_contact(self, force: np.ndarray, direction: np.ndarray) -> None:
-        along = float(force @ direction)
+    def _update_contact(self, along: float) -> None:
         if self.in_contact and along < self.params.contact_off:
             self.in_contact = False
             self.resets += 1
         elif not self.in_contact and along > self.params.contact_on:
             self.in_contact = True
 
+    def _set_direction(self, f_desired: np.ndarray) -> None:
+        norm = float(np.sqrt(f_desired @ f_desired))
+        self._direction = f_desired / norm if norm > 0 else np.zeros(3)
+        self._fd_key = np.array(f_desired, dtype=float)
+        self._fd_list = self._fd_key.tolist()
+        self._n_list = self._direction.tolist()
+
     def _pid_terms(self, measurement, x_dot: np.ndarray, f_desired: np.ndarray,
-                   dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(f~, f_dot estimate, int f~) after updating the contact state and integral."""
-        f = measurement.force
-        if self._fd_key is None or not np.array_equal(f_desired, self._fd_key):
-            norm = float(np.sqrt(f_desired @ f_desired))
-            self._direction = f_desired / norm if norm > 0 else np.zeros(3)
-            self._fd_key = np.array(f_desired, dtype=float)
-        direction = self._direction
-        self._update_contact(f, direction)
-        np.subtract(f_desired, f, out=self.error)
+                   dt: float) -> tuple[list[float], list[float], list[float]]:
+        """(f~, f_dot estimate, int f~) as lists, after updating the contact state and the
+        integral.  Scalar math on purpose: these are 3-vectors, where NumPy's per-call
+        overhead would dominate."""
+        if self._fd_key is None or f_desired.tolist() != self._fd_list:
+            self._set_direction(f_desired)
+        fx, fy, fz = measurement.force.tolist()
+        fdx, fdy, fdz = self._fd_list
+        nx, ny, nz = self._n_list
+        self._update_contact(fx * nx + fy * ny + fz * nz)
+        err = [fdx - fx, fdy - fy, fdz - fz]
+        integral = self._integral
         if self.in_contact or not self.params.reset_integrator:
-            self.integral += self.error * dt
-        else:
-            self.integral[:] = 0.0  # eq. 31: no force along f_d -> reset the integrator
+            integral = self._integral = [i + e * dt for i, e in zip(integral, err, strict=True)]
+        elif integral != [0.0, 0.0, 0.0]:
+            integral = self._integral = [0.0, 0.0, 0.0]  # eq. 31: no force along f_d
         k_e = self.params.stiffness_estimate
+        vx, vy, vz = x_dot.tolist()
         if self.params.derivative_axes == "all":
-            f_dot = k_e * x_dot
+            f_dot = [k_e * vx, k_e * vy, k_e * vz]
         else:
-            f_dot = k_e * direction * float(direction @ x_dot)
-        return self.error, f_dot, self.integral
+            along = k_e * (nx * vx + ny * vy + nz * vz)
+            f_dot = [along * nx, along * ny, along * nz]
+        self.error[:] = err
+        self.integral[:] = integral
+        return err, f_dot, integral
 
     def telemetry(self) -> dict[str, np.ndarray]:
-        return {"force_error": self.error.copy(), "force_integral": self.integral.copy(),
-                "u_F": self.u_F.copy(), "in_contact": np.array([float(self.in_contact)])}
+        """This scheme's buffers (valid until the next call): f~, int f~, u_F, contact."""
+        tel = self._telemetry
+        if tel is None:
+            tel = self._telemetry = {"force_error": self.error, "force_integral": self.integral,
+                                     "u_F": self.u_F, "in_contact": np.zeros(1)}
+        tel["in_contact"][0] = float(self.in_contact)
+        return tel
 
 
 @register_force_scheme("scheme1")
@@ -118,7 +140,9 @@ class ForceScheme1(_ExplicitForce):
     def compute(self, measurement, J_pos, x_dot, f_desired, dt) -> ForceOutput:
         p = self.params
         err, f_dot, integral = self._pid_terms(measurement, x_dot, f_desired, dt)
-        self.u_F[:] = measurement.force + p.k_fp * err - p.k_fv * f_dot + p.k_fi * integral
+        f = measurement.force.tolist()
+        self.u_F[:] = [fi + p.k_fp * e - p.k_fv * d + p.k_fi * i
+                       for fi, e, d, i in zip(f, err, f_dot, integral, strict=True)]
         np.matmul(J_pos.T, self.u_F, out=self._out.tau_F)
         return self._out
 
@@ -149,7 +173,8 @@ class ForceScheme2(_ExplicitForce):
     def compute(self, measurement, J_pos, x_dot, f_desired, dt) -> ForceOutput:
         p = self.params
         err, f_dot, integral = self._pid_terms(measurement, x_dot, f_desired, dt)
-        self.u_F[:] = p.k_fp * err - p.k_fv * f_dot + p.k_fi * integral
+        self.u_F[:] = [p.k_fp * e - p.k_fv * d + p.k_fi * i
+                       for e, d, i in zip(err, f_dot, integral, strict=True)]
         np.matmul(J_pos.T, self.u_F, out=self._out.zeta_F)
         self._out.zeta_F *= self.K_dim
         if p.compensate:
