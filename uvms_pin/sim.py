@@ -24,6 +24,7 @@ from .actuators import Actuators
 from .config import OpenLoopConfig, SimulationConfig
 from .dynamics import Dynamics
 from .errors import ConfigError, SimulationDiverged
+from .recorder import Channels, TelemetryChannels
 from .results import Result
 from .sensors import ForceSensor, StateSensor
 from .state import State
@@ -217,15 +218,15 @@ class Simulator:
         self.state_sensor.reset()
         q, v = state.q_pin.copy(), state.v.copy()
         self._a = None
-        rec = {
-            "t": np.zeros(n_rec), "q_pin": np.zeros((n_rec, nq)), "v": np.zeros((n_rec, nv)),
-            "x_ee": np.zeros((n_rec, 3)), "f_contact": np.zeros((n_rec, 3)),
-            "f_planes": np.zeros((n_rec, n_planes, 3)), "f_measured": np.zeros((n_rec, 3)),
-            "tau": np.zeros((n_rec, nv)), "tau_applied": np.zeros((n_rec, nv)),
-            "thrust": np.zeros((n_rec, len(self.actuators.names))),
-            "current": np.zeros((n_rec, 3)), "penetration": np.zeros((n_rec, n_planes)),
-        }
-        telemetry_rec: dict[str, np.ndarray] = {}
+        channels = Channels({
+            "q_pin": (nq,), "v": (nv,), "x_ee": (3,), "f_contact": (3,),
+            "f_planes": (n_planes, 3), "penetration": (n_planes,), "f_measured": (3,),
+            "tau": (nv,), "tau_applied": (nv,), "thrust": (len(self.actuators.names),),
+            "current": (3,)}, n_rec)
+        times = np.zeros(n_rec)
+        telemetry_rec: TelemetryChannels | None = None
+        forces_flat = system.contacts.forces.reshape(-1)
+        oMf = self.dynamics.data.oMf
         tau_cmd = np.zeros(nv)
         if self.controller is not None:
             self.controller.reset(system, state)
@@ -249,25 +250,16 @@ class Simulator:
                             f"{nv} finite numbers.", t, -1)
                 self.actuators.set_command(tau_cmd)
             if k % self.record_every == 0 and k_rec < n_rec:
-                rec["t"][k_rec] = t
-                rec["q_pin"][k_rec] = q
-                rec["v"][k_rec] = v
-                rec["x_ee"][k_rec] = self.dynamics.data.oMf[ee].translation
-                rec["f_contact"][k_rec] = f_total
-                rec["f_planes"][k_rec] = system.contacts.forces
-                rec["penetration"][k_rec] = system.contacts.penetrations
-                rec["f_measured"][k_rec] = self.force_sensor.reading
-                rec["tau"][k_rec] = tau_cmd
-                rec["tau_applied"][k_rec] = self.actuators.applied
-                rec["thrust"][k_rec] = self.actuators.thrust
-                rec["current"][k_rec] = system.current.velocity
+                times[k_rec] = t
+                channels.write(k_rec, (
+                    q, v, oMf[ee].translation, f_total, forces_flat,
+                    system.contacts.penetrations, self.force_sensor.reading, tau_cmd,
+                    self.actuators.applied, self.actuators.thrust, system.current.velocity))
                 if self.telemetry is not None:
                     signals = self.telemetry()
-                    if not telemetry_rec:
-                        for name, value in signals.items():
-                            telemetry_rec[name] = np.zeros((n_rec, *np.shape(value)))
-                    for name, value in signals.items():
-                        telemetry_rec[name][k_rec] = value
+                    if telemetry_rec is None:
+                        telemetry_rec = TelemetryChannels(signals, n_rec)
+                    telemetry_rec.record(k_rec, signals)
                 k_rec += 1
             if k == n_steps:
                 break
@@ -283,7 +275,9 @@ class Simulator:
         if bar is not None:
             bar.close()
         wall = time.perf_counter() - wall
-        return self._result(rec, telemetry_rec, k_rec, wall, duration)
+        arrays = {"t": times[:k_rec].copy(), **channels.arrays(k_rec)}
+        telemetry = {} if telemetry_rec is None else telemetry_rec.arrays(k_rec)
+        return self._result(arrays, telemetry, k_rec, wall, duration)
 
     def _check(self, q: np.ndarray, v: np.ndarray, t: float) -> None:
         limit = self.config.divergence_speed
@@ -299,10 +293,9 @@ class Simulator:
         raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: non-finite "
                                  "configuration.", t, -1)
 
-    def _result(self, rec: dict, telemetry: dict, n: int, wall: float,
+    def _result(self, arrays: dict, telemetry: dict, n: int, wall: float,
                 duration: float) -> Result:
         system = self.system
-        arrays = {k: v[:n] for k, v in rec.items()}
         eta = np.zeros((n, 6))
         for i in range(n):
             eta[i] = kin.pin_q_to_paper(arrays["q_pin"][i])[0]
@@ -311,8 +304,7 @@ class Simulator:
         arrays["q"] = arrays["q_pin"][:, 7:].copy()
         arrays["nu"] = arrays["v"][:, :6].copy()
         arrays["qdot"] = arrays["v"][:, 6:].copy()
-        for k, v in telemetry.items():
-            arrays[k] = v[:n]
+        arrays.update(telemetry)
         meta = {
             "planes": list(system.contacts.names), "thrusters": list(self.actuators.names),
             "joints": list(system.uvms.joint_names), "dt": self.config.dt,

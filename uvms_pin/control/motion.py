@@ -307,6 +307,7 @@ class SlidingModeController(MotionController):
         self._Rt = np.zeros((1, 3, 3))
         self._att = AttitudeError(self._Rt, self.e[None, 3:6])
         self._eta = 1.0
+        self._telemetry: dict[str, np.ndarray] | None = None
 
     def reset(self, state) -> None:
         """Scale the gains by diag M(q) at the start state when ``gain_scaling: inertia``."""
@@ -343,9 +344,13 @@ class SlidingModeController(MotionController):
     def telemetry(self) -> dict[str, np.ndarray]:
         """``s`` (6+n, eq. 18), ``saturated`` (6+n: 1 where |s_i| >= gamma_i, outside the
         boundary layer of eq. 20), ``theta_hat`` (4 nb: g_hat's constant parameters)."""
-        return {"s": self.s.copy(),
-                "saturated": (np.abs(self.sat) >= 1.0).astype(float),
-                "theta_hat": self.theta_hat.ravel().copy()}
+        tel = self._telemetry
+        if tel is None:  # this controller's buffers, valid until the next call
+            tel = self._telemetry = {"s": self.s, "saturated": np.zeros(self.s.size),
+                                     "theta_hat": self.theta_hat.reshape(-1)}
+        np.abs(self.sat, out=tel["saturated"])
+        np.greater_equal(tel["saturated"], 1.0, out=tel["saturated"])
+        return tel
 
 
 @register_motion_controller("model_based_sliding_mode")
