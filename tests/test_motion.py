@@ -315,8 +315,12 @@ def test_vd_full_regressor_regulates_with_every_parameter_off(runs):
 
 
 def test_telemetry_is_recorded_in_the_result(runs):
-    _, sm = runs["sliding_mode"]
+    sm_ctrl, sm = runs["sliding_mode"]
     n = sm.t.size
+    # the last record holds the controllers' values of the last control instant
+    np.testing.assert_array_equal(sm.arrays["motion_s"][-1], sm_ctrl.s)
+    np.testing.assert_array_equal(sm.arrays["motion_saturated"][-1], np.abs(sm_ctrl.sat) >= 1)
+    assert len(np.unique(sm.arrays["motion_s"][:, 0])) > n // 2  # not a stale copy
     assert sm.arrays["motion_s"].shape == (n, 9)
     assert sm.arrays["motion_saturated"].shape == (n, 9)
     assert sm.arrays["motion_theta_hat"].shape == (n, 16)
@@ -327,6 +331,9 @@ def test_telemetry_is_recorded_in_the_result(runs):
     assert vd.arrays["motion_e_norm"].shape == (n, 4, 2)
     assert vd.arrays["motion_saturated"].shape == (n, 16)
     assert vd.arrays["motion_integral"].shape == (n, 3)
+    np.testing.assert_allclose(vd.arrays["motion_e_norm"][-1],
+                               np.linalg.norm(ctrl.e.reshape(-1, 2, 3), axis=2), rtol=1e-12)
+    assert len(np.unique(vd.arrays["motion_e_norm"][:, 0, 0])) > n // 2  # not a stale copy
     # the estimates moved, stayed inside their projection bounds, and the flags say when
     # one sits on a bound: the links' y first moments, driven by the roll transient (the
     # links share the vehicle's roll error) and not excited afterwards, end on theirs

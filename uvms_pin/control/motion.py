@@ -648,7 +648,7 @@ class VirtualDecompositionController(MotionController):
             "c_u": self._cross[nb:], "u_0": self._upd[:, 0], "u_m": self._upd[:, 1:],
             "f_ee": self.f_r[self.ee_body], "e_ee": self.e[self.ee_body],
             "dp0": self._dp[0, :2], "xi2": self.xi[:2], "f0": self.f_r[0, :3],
-            "R0": self.R[0]}
+            "R0": self.R[0], "e_pairs": self.e.reshape(nb, 2, 3)}
         if self.full:
             self._full_scratch()
 
@@ -907,11 +907,12 @@ class VirtualDecompositionController(MotionController):
         th, sat = tel["theta_hat"], tel["saturated"]
         th[:n_th] = self.theta_hat.reshape(-1)
         th[n_th:] = self.quad_hat.reshape(-1)
-        sat[:n_th] = ((self.theta_hat <= self.lo) | (self.theta_hat >= self.hi)).reshape(-1)
-        sat[n_th:] = ((self.quad_hat <= self.lo_q) | (self.quad_hat >= self.hi_q)).reshape(-1)
-        e = self.e
-        np.einsum("ij,ij->i", e[:, :3], e[:, :3], out=tel["e_norm"][:, 0])
-        np.einsum("ij,ij->i", e[:, 3:], e[:, 3:], out=tel["e_norm"][:, 1])
+        if self.params.estimate_bound is not None:  # else no estimate is ever held
+            sat[:n_th] = ((self.theta_hat <= self.lo) | (self.theta_hat >= self.hi)).reshape(-1)
+            sat[n_th:] = ((self.quad_hat <= self.lo_q) |
+                          (self.quad_hat >= self.hi_q)).reshape(-1)
+        e_pairs = self._w["e_pairs"]               # e as (nb, 2, 3): position, attitude
+        np.einsum("bij,bij->bi", e_pairs, e_pairs, out=tel["e_norm"])
         np.sqrt(tel["e_norm"], out=tel["e_norm"])
         return tel
 
