@@ -315,12 +315,8 @@ def test_vd_full_regressor_regulates_with_every_parameter_off(runs):
 
 
 def test_telemetry_is_recorded_in_the_result(runs):
-    sm_ctrl, sm = runs["sliding_mode"]
+    _, sm = runs["sliding_mode"]
     n = sm.t.size
-    # the last record holds the controllers' values of the last control instant
-    np.testing.assert_array_equal(sm.arrays["motion_s"][-1], sm_ctrl.s)
-    np.testing.assert_array_equal(sm.arrays["motion_saturated"][-1], np.abs(sm_ctrl.sat) >= 1)
-    assert len(np.unique(sm.arrays["motion_s"][:, 0])) > n // 2  # not a stale copy
     assert sm.arrays["motion_s"].shape == (n, 9)
     assert sm.arrays["motion_saturated"].shape == (n, 9)
     assert sm.arrays["motion_theta_hat"].shape == (n, 16)
@@ -331,9 +327,6 @@ def test_telemetry_is_recorded_in_the_result(runs):
     assert vd.arrays["motion_e_norm"].shape == (n, 4, 2)
     assert vd.arrays["motion_saturated"].shape == (n, 16)
     assert vd.arrays["motion_integral"].shape == (n, 3)
-    np.testing.assert_allclose(vd.arrays["motion_e_norm"][-1],
-                               np.linalg.norm(ctrl.e.reshape(-1, 2, 3), axis=2), rtol=1e-12)
-    assert len(np.unique(vd.arrays["motion_e_norm"][:, 0, 0])) > n // 2  # not a stale copy
     # the estimates moved, stayed inside their projection bounds, and the flags say when
     # one sits on a bound: the links' y first moments, driven by the roll transient (the
     # links share the vehicle's roll error) and not excited afterwards, end on theirs
@@ -343,3 +336,28 @@ def test_telemetry_is_recorded_in_the_result(runs):
     assert np.all((theta >= lo) & (theta <= hi))
     np.testing.assert_array_equal(flags, (theta <= lo) | (theta >= hi))
     np.testing.assert_array_equal(theta[-1], ctrl.theta_hat.ravel())
+
+
+@pytest.mark.parametrize("config", ["paper_scheme1.yaml", "paper_scheme2.yaml"])
+def test_each_record_holds_the_controllers_values_of_its_instant(config):
+    """The telemetry buffers are recorded by value: the last record equals the controllers'
+    state after the run, and the records differ from one another (no stale copy)."""
+    from uvms_pin.runner import build_simulator
+
+    from .conftest import ROOT
+
+    sim = build_simulator(ROOT / "configs" / config)
+    result = sim.run(duration=0.5)
+    loop, motion = sim.controller, sim.controller.motion
+    np.testing.assert_array_equal(result.arrays["motion_s"][-1], motion.s.reshape(-1))
+    np.testing.assert_array_equal(result.arrays["zeta_r"][-1], loop.zeta_r)
+    np.testing.assert_array_equal(result.arrays["force_force_error"][-1], loop.force.error)
+    if hasattr(motion, "sat"):
+        np.testing.assert_array_equal(result.arrays["motion_saturated"][-1],
+                                      np.abs(motion.sat) >= 1)
+    else:
+        np.testing.assert_allclose(result.arrays["motion_e_norm"][-1],
+                                   np.linalg.norm(motion.e.reshape(-1, 2, 3), axis=2),
+                                   rtol=1e-12)
+    n = result.t.size
+    assert len(np.unique(result.arrays["motion_s"][:, 0])) > n // 2
