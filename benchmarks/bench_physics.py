@@ -106,17 +106,24 @@ def main() -> None:
                                                      integrator="rk4")).run()
     print(f"\nend-effector error against RK4 at 0.1 ms over {duration} s "
           "(paper_release: released at eq. 35)")
-    print(f"{'settings':32s} {'max error mm':>13s} {'real-time factor':>17s}")
+    print(f"{'settings':32s} {'max error mm':>13s} {'real-time factor, median (min-max)':>36s}")
     default = SimulationConfig()
-    for dt, integrator in ((1e-3, "semi_implicit_euler"), (5e-3, "rk2"),
-                           (default.dt, default.integrator), (5e-3, "rk4")):
-        res = Simulator(release, config=SimulationConfig(duration=duration, dt=dt,
-                                                         integrator=integrator)).run()
-        err = np.abs(res.x_ee - ref.x_ee).max() * 1e3
-        tag = " (default)" if (dt, integrator) == (default.dt, default.integrator) else ""
-        print(f"{integrator + f' {dt * 1e3:g} ms' + tag:32s} {err:13.4f} "
-              f"{res.meta['real_time_factor']:17.1f}")
-
+    settings = ((1e-3, "semi_implicit_euler"), (1e-3, "verlet"), (5e-3, "rk2"),
+                (default.dt, default.integrator), (5e-3, "rk4"))
+    rounds = 1 if args.quick else 3
+    errors, factors = {}, {key: [] for key in settings}
+    for _ in range(rounds):  # interleaved, so that a burst of load hits every setting alike
+        for dt, integrator in settings:
+            res = Simulator(release, config=SimulationConfig(duration=duration, dt=dt,
+                                                             integrator=integrator)).run()
+            errors[dt, integrator] = np.abs(res.x_ee - ref.x_ee).max() * 1e3
+            factors[dt, integrator].append(res.meta["real_time_factor"])
+    for key in settings:
+        dt, integrator = key
+        tag = " (default)" if key == (default.dt, default.integrator) else ""
+        f = factors[key]
+        print(f"{integrator + f' {dt * 1e3:g} ms' + tag:32s} {errors[key]:13.4f} "
+              f"{statistics.median(f):18.1f} ({min(f):.1f}-{max(f):.1f})")
 
 if __name__ == "__main__":
     main()
