@@ -101,29 +101,36 @@ def main() -> None:
 
     # accuracy and real-time factor of the settings, against RK4 at 0.1 ms
     duration = 0.5 if args.quick else 10.0
-    release = uvms_pin.load_system(ROOT / "configs" / "paper_release.yaml")
-    ref = Simulator(release, config=SimulationConfig(duration=duration, dt=1e-4,
-                                                     integrator="rk4")).run()
-    print(f"\nend-effector error against RK4 at 0.1 ms over {duration} s "
-          "(paper_release: released at eq. 35)")
-    print(f"{'settings':32s} {'max error mm':>13s} {'real-time factor, median (min-max)':>36s}")
     default = SimulationConfig()
-    settings = ((1e-3, "semi_implicit_euler"), (1e-3, "verlet"), (5e-3, "rk2"),
-                (default.dt, default.integrator), (5e-3, "rk4"))
+    cases = {"released": (uvms_pin.load_system(ROOT / "configs" / "paper_release.yaml"),
+                          ((1e-3, "semi_implicit_euler"), (1e-3, "verlet"), (5e-3, "rk2"),
+                           (default.dt, default.integrator), (5e-3, "rk4"))),
+             "tip on a floor": (case_study_system(),
+                                ((1e-3, "verlet"), (default.dt, default.integrator)))}
+    refs = {name: Simulator(system, config=SimulationConfig(duration=duration, dt=1e-4,
+                                                            integrator="rk4")).run()
+            for name, (system, _) in cases.items()}
+    print(f"\nend-effector error against RK4 at 0.1 ms over {duration} s (paper_release: "
+          "released at eq. 35; tip on a floor: the same with a k = 1e4 N/m floor at "
+          "z = 0.9 m, in contact)")
+    print(f"{'case':16s} {'settings':32s} {'max error mm':>13s} "
+          f"{'real-time factor, median (min-max)':>36s}")
     rounds = 1 if args.quick else 3
-    errors, factors = {}, {key: [] for key in settings}
+    errors, factors = {}, {}
     for _ in range(rounds):  # interleaved, so that a burst of load hits every setting alike
-        for dt, integrator in settings:
-            res = Simulator(release, config=SimulationConfig(duration=duration, dt=dt,
-                                                             integrator=integrator)).run()
-            errors[dt, integrator] = np.abs(res.x_ee - ref.x_ee).max() * 1e3
-            factors[dt, integrator].append(res.meta["real_time_factor"])
-    for key in settings:
-        dt, integrator = key
-        tag = " (default)" if key == (default.dt, default.integrator) else ""
-        f = factors[key]
-        print(f"{integrator + f' {dt * 1e3:g} ms' + tag:32s} {errors[key]:13.4f} "
+        for name, (system, settings) in cases.items():
+            for dt, integrator in settings:
+                res = Simulator(system, config=SimulationConfig(duration=duration, dt=dt,
+                                                                integrator=integrator)).run()
+                key = name, dt, integrator
+                errors[key] = np.abs(res.x_ee - refs[name].x_ee).max() * 1e3
+                factors.setdefault(key, []).append(res.meta["real_time_factor"])
+    for (name, dt, integrator), f in factors.items():
+        tag = " (default)" if (dt, integrator) == (default.dt, default.integrator) else ""
+        print(f"{name:16s} {integrator + f' {dt * 1e3:g} ms' + tag:32s} "
+              f"{errors[name, dt, integrator]:13.4f} "
               f"{statistics.median(f):18.1f} ({min(f):.1f}-{max(f):.1f})")
+
 
 if __name__ == "__main__":
     main()

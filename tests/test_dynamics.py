@@ -365,3 +365,19 @@ def test_views_of_pinocchio_data_match_its_per_frame_calls(config, rng):
         mapped = sum(dyn.J_b[b].T @ wrenches[b] for b in range(len(dyn.frame_ids)))
         np.testing.assert_allclose(with_fext - without, -mapped, rtol=0,
                                    atol=1e-12 * np.abs(mapped).max())
+
+
+def test_still_water_shortcut_equals_a_zero_current(paper_system, rng):
+    """current=None (the simulator's still-water path) gives exactly what a zero current
+    gives, also right after a non-zero current (no left-over current axes)."""
+    from uvms_pin.dynamics import Dynamics
+
+    shortcut = Dynamics(paper_system.model, paper_system.hydro, paper_system.contacts)
+    explicit = Dynamics(paper_system.model, paper_system.hydro, paper_system.contacts)
+    tau = rng.normal(size=paper_system.nv) * 50.0
+    for current in (None, np.array([0.3, -0.2, 0.1]), None):
+        state = _random_state(paper_system, rng, speed=1.0)
+        given = np.zeros(3) if current is None else current
+        a = shortcut.evaluate(state.q_pin, state.v, tau, current).copy()
+        b = explicit.evaluate(state.q_pin, state.v, tau, given)
+        np.testing.assert_array_equal(a, b)

@@ -57,6 +57,8 @@ class ContactModel:
         self._offsets = [float(n @ p) for n, p in zip(self.normals, self.points, strict=True)]
         self._k = self.stiffness.tolist()
         self._c = self.damping.tolist()
+        self._normal_lists = self.normals.tolist()
+        self._data: pin.Data | None = None
         self.moves = [(i, p.move_time, np.asarray(p.move_offset, dtype=float))
                       for i, p in enumerate(planes) if p.move_time is not None]
         self.forces = np.zeros((self.n, 3))
@@ -79,14 +81,18 @@ class ContactModel:
         and joint Jacobians in ``data``.  Updates :attr:`forces` and :attr:`penetrations`."""
         if not self.n:
             return
-        forces, normals = self.forces, self.normals
+        if data is not self._data:  # live views of the contact frames' positions in data
+            self._data = data
+            self._positions = [data.oMf[fid].translation for fid, _ in self._planes_by_frame]
+            self._generalized = np.zeros(out.shape[0])
+        forces, normals, generalized = self.forces, self.normals, self._generalized
         forces[:] = 0.0
-        for fid, planes in self._planes_by_frame:
-            x = data.oMf[fid].translation
+        for (fid, planes), position in zip(self._planes_by_frame, self._positions, strict=True):
+            x = position.tolist()
             J = None
             for i in planes:
-                n = normals[i]
-                delta = float(n @ x) - self._offsets[i]   # n^T (x - x_e)
+                n = self._normal_lists[i]
+                delta = n[0] * x[0] + n[1] * x[1] + n[2] * x[2] - self._offsets[i]  # n^T (x - x_e)
                 self.penetrations[i] = delta
                 if delta <= 0.0:
                     continue
@@ -94,8 +100,10 @@ class ContactModel:
                     J = pin.getFrameJacobian(self.model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
                 magnitude = self._k[i] * delta
                 if self._c[i] > 0.0:
-                    magnitude += self._c[i] * float(n @ (J @ v))
+                    magnitude += self._c[i] * float(normals[i] @ (J @ v))
                 if magnitude <= 0.0:
                     continue  # a plane never pulls
-                forces[i] = magnitude * n
-                out -= J.T @ forces[i]
+                f = forces[i]
+                np.multiply(normals[i], magnitude, out=f)
+                np.matmul(f, J, out=generalized)      # J_pos^T f
+                out -= generalized

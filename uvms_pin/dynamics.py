@@ -84,6 +84,7 @@ class Dynamics:
         and write the wrenches straight into ``fext`` when each link is its joint's frame."""
         self._R_v = Stacked(self.data.oMi, [self.free_flyer], lambda m: m.rotation)
         self._R_v_row = self._R_v.array[0]
+        self._current_set = False
         self._fext_direct = False
         if not nb:
             return
@@ -119,7 +120,7 @@ class Dynamics:
         else:
             np.matmul(self._X_acc, acc.array[:, :, None], out=self.a_bias[:, :, None])
 
-    def _body_axes(self, current: np.ndarray) -> None:
+    def _body_axes(self, current: np.ndarray | None) -> None:
         """R_b^T v_c and R_b^T e_z of every body, into the hydrodynamic vector b.
 
         Body b's angular velocity is R_b^T R_v w_v + (joint terms), so the free flyer's
@@ -127,14 +128,18 @@ class Dynamics:
         """
         self._R_v.refresh()
         R_v = self._R_v_row
-        np.matmul(current, R_v, out=self.axes_world[:, 0])
+        if current is not None:
+            np.matmul(current, R_v, out=self.axes_world[:, 0])
+        elif self._current_set:
+            self.axes_world[:, 0] = 0.0
+        self._current_set = current is not None
         self.axes_world[:, 1] = R_v[2]
         np.matmul(self.J_b[:, 3:6, 3:6], self.axes_world, out=self.hdata.axes)
 
-    def _hydro_wrenches(self, current: np.ndarray) -> None:
+    def _hydro_wrenches(self, current: np.ndarray | None) -> None:
         """Per-body hydrodynamic wrenches (link frames) into ``w_total``; see module doc."""
         self._body_axes(current)
-        hydro_wrenches(self.hdata, self.w_total)
+        hydro_wrenches(self.hdata, self.w_total, still_water=current is None)
 
     def _load_fext(self, wrenches: np.ndarray) -> None:
         if wrenches is self.w_total and self._fext_direct:
@@ -152,8 +157,9 @@ class Dynamics:
 
     # ------------------------------------------------------------------ public
     def evaluate(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
-                 current: np.ndarray, tip_force: np.ndarray | None = None) -> np.ndarray:
-        """zeta_dot of eq. 9-10 for generalized input ``tau`` (6+n) and an inertial current.
+                 current: np.ndarray | None, tip_force: np.ndarray | None = None) -> np.ndarray:
+        """zeta_dot of eq. 9-10 for generalized input ``tau`` (6+n) and an inertial current
+        (None: still water, the same as a zero current, a little cheaper).
 
         ``tip_force`` is an extra linear force *applied to* the end-effector, inertial axes.
         Contact forces are in :attr:`contacts`.forces after the call.  Returns a view of an
@@ -180,7 +186,8 @@ class Dynamics:
         M = self._mass_matrix(q)
         return np.triu(M) + np.triu(M, 1).T
 
-    def bias_forces(self, q: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray:
+    def bias_forces(self, q: np.ndarray, v: np.ndarray,
+                    current: np.ndarray | None) -> np.ndarray:
         """C(q, zeta) zeta + D(q, zeta) zeta + g(q, R), hydrodynamics and current included."""
         self._kinematics(q, v)
         self._hydro_wrenches(current)
@@ -190,7 +197,7 @@ class Dynamics:
     def restoring_forces(self, q: np.ndarray) -> np.ndarray:
         """g(q, R): weight minus buoyancy, generalized (eq. 6)."""
         self._kinematics(q, self.zero_nv)
-        self._body_axes(np.zeros(3))
+        self._body_axes(None)
         np.matmul(self.hdata.L_buoyancy, self.hdata.z_body[:, :, None],
                   out=self.w_buoyancy[:, :, None])
         self._load_fext(self.w_buoyancy)

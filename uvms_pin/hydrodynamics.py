@@ -443,18 +443,18 @@ class HydroData:
         self._nu_lin, self._abs_nu, self._a_nu = self.b[:, :3], self.a[:, 6:12], self.a[:, :6]
 
 
-def hydro_wrenches(hdata: HydroData, out: np.ndarray) -> None:
+def hydro_wrenches(hdata: HydroData, out: np.ndarray, still_water: bool = False) -> None:
     """All hydrodynamic wrenches of the bodies, link frames, (nb, 6) into ``out``.
 
     ``hdata.b`` must hold, per body, the twist nu (6), the current's linear velocity in the
     body's axes R_b^T v_c (3), the inertial z axis in the body's axes R_b^T e_z (3), and
     Jdot_b zeta, the spatial acceleration at zeta_dot = 0 (6).  Its first 6 columns are
-    turned into nu_r = nu - [nu_c; 0] in place.
+    turned into nu_r = nu - [nu_c; 0] in place (``still_water``: nu_c = 0, skipped).
 
     ``out`` = -M_A (a_bias + [w x nu_c; 0]) - C_A(nu_r) nu_r - D(nu_r) nu_r + buoyancy
     (see :class:`HydroData`).
     """
-    if hdata.current:
+    if hdata.current and not still_water:
         hdata._nu_lin -= hdata.nu_c
     np.copyto(hdata._a_nu, hdata.nu)
     np.abs(hdata.nu, out=hdata._abs_nu)

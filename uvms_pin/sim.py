@@ -115,15 +115,20 @@ class Simulator:
         self.dynamics = Dynamics(system.model, system.hydro, system.contacts)
         self.dynamics.tip_frame = system.end_effector_frame
         self._a: np.ndarray | None = None
+        self._still = self._still_water()
         self._a_tau = np.zeros(system.nv)
         self._a_version = -1
         self._dq = np.zeros(system.nv)
         self.record_every = max(1, round(1.0 / (cfg.record_rate_hz * cfg.dt)))
 
     # ------------------------------------------------------------------ integration
+    def _still_water(self) -> bool:
+        current = self.system.current
+        return not current.time_varying and not np.any(current.velocity)
+
     def _accel(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        return self.dynamics.evaluate(q, v, self.actuators.applied,
-                                             self.system.current.velocity)
+        current = None if self._still else self.system.current.velocity
+        return self.dynamics.evaluate(q, v, self.actuators.applied, current)
 
     def _step(self, q: np.ndarray, v: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         model = self.system.model
@@ -210,6 +215,7 @@ class Simulator:
         n_rec = n_steps // self.record_every + 1
         nv, nq, n_planes = system.nv, system.model.nq, system.contacts.n
         system.current.reset()
+        self._still = self._still_water()
         system.contacts.set_time(0.0)
         moving_planes = bool(system.contacts.moves)
         varying_current = system.current.time_varying
@@ -281,7 +287,9 @@ class Simulator:
 
     def _check(self, q: np.ndarray, v: np.ndarray, t: float) -> None:
         limit = self.config.divergence_speed
-        if np.abs(v).max() <= limit:  # False for NaN too; q is finite when v is
+        if float(v @ v) <= limit * limit:  # then every |v_i| <= limit; False for NaN too
+            return
+        if np.abs(v).max() <= limit:  # q is finite when v is
             return
         bad = ~np.isfinite(v) | (np.abs(v) > limit)
         if np.any(bad):
