@@ -40,6 +40,25 @@ def test_saturation_keeps_the_wrench_direction():
     assert cos == pytest.approx(1.0, abs=1e-12)
 
 
+def test_a_repeated_command_changes_nothing_and_a_new_one_is_taken():
+    """A held command is skipped (the version stays, so the integrator keeps its input);
+    a changed command, a command after reset and one edited in place are all taken."""
+    act = Actuators(ActuatorsConfig(thrusters=tuple(_thrusters(1e6))), 9)
+    tau = np.array([100.0, -50.0, 30.0, 10.0, -20.0, 5.0, 1.0, 2.0, 3.0])
+    act.set_command(tau)
+    version = act.version
+    act.set_command(tau.copy())
+    assert act.version == version
+    tau[0] = 120.0                      # the same buffer, edited in place (a ControlLoop)
+    act.set_command(tau)
+    assert act.version > version
+    np.testing.assert_allclose(act.applied, tau, atol=1e-9)
+    act.reset()
+    np.testing.assert_array_equal(act.applied, 0.0)
+    act.set_command(tau)
+    np.testing.assert_allclose(act.applied, tau, atol=1e-9)
+
+
 def test_thruster_lag_is_first_order():
     act = Actuators(ActuatorsConfig(thrusters=tuple(_thrusters(1e6, lag=0.2))), 9)
     act.set_command(np.array([100.0, 0, 0, 0, 0, 0, 0, 0, 0]))

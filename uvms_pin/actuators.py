@@ -64,6 +64,7 @@ class Actuators:
         self.has_lag = bool(np.any(self.time_constants > 0))
         #: incremented whenever :attr:`applied` may have changed
         self.version = 0
+        self._last_command: list[float] | None = None
         self._n = len(self.names)
         self._qp = config.allocation == "qp"
         self._scratch = np.zeros(self._n)
@@ -75,6 +76,7 @@ class Actuators:
 
     def reset(self) -> None:
         self.version += 1
+        self._last_command = None
         self.command[:] = 0.0
         self.thrust[:] = 0.0
         self.applied[:] = 0.0
@@ -100,7 +102,14 @@ class Actuators:
             command /= ratio
 
     def set_command(self, tau: np.ndarray) -> None:
-        """Take a new commanded generalized force (called at the control rate)."""
+        """Take a new commanded generalized force (called at the control rate).
+
+        The same command as the last one (an open loop, a held zero) changes nothing.
+        """
+        values = tau.tolist()
+        if values == self._last_command:
+            return
+        self._last_command = values
         self.version += 1
         applied = self.applied
         if self._n:
