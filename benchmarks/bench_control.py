@@ -77,9 +77,14 @@ def step_cases(sim: Simulator, m: Measurement) -> dict[str, Callable[[], object]
         pin.aba(model, data, q, v, tau_applied)
         pin.computeJointJacobians(model, data, q)
 
+    def fresh_allocation(command: np.ndarray) -> None:
+        # a run never repeats a closed-loop command; a repeated one would be skipped
+        actuators._last_command = None
+        actuators.set_command(command)
+
     def control_step() -> None:
         loop.q_r[:] = q_r0  # the same instant every call (the loop advances q_r)
-        actuators.set_command(loop(m))
+        fresh_allocation(loop(m))
 
     return {
         "floor": floor,
@@ -89,7 +94,7 @@ def step_cases(sim: Simulator, m: Measurement) -> dict[str, Callable[[], object]
         "ik": lambda: loop.ik.solve(state),
         "force": lambda: loop.force.compute(m, J_pos, x_dot, loop.f_desired, loop.dt),
         "motion": lambda: loop.motion.compute(m, reference, loop.dt),
-        "allocation": lambda: actuators.set_command(tau),
+        "allocation": lambda: fresh_allocation(tau),
     }
 
 
