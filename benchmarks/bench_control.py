@@ -15,6 +15,9 @@
 3. Real-time factor of both paper runs (``configs/paper_scheme1.yaml`` and
    ``paper_scheme2.yaml``) end to end: ``Simulator.run`` (physics, control, sensors,
    actuators, recording), the configs' 20 s, without writing outputs.
+4. The physics step inside the scheme-2 run (each step timed within ``Simulator.run``,
+   between control steps) against the same steps alone (the run's own states, one after
+   the other), round by round: how much colder a part runs in the loop.
 
 All times in one run, cases interleaved round by round; ratios are medians of the ratios
 per round.
@@ -26,6 +29,8 @@ per round.
 from __future__ import annotations
 
 import argparse
+import statistics
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -162,6 +167,42 @@ def real_time_factors(duration: float | None, repeat: int) -> tuple[str, list[fl
     return table, rtfs
 
 
+def in_loop_against_alone(rounds: int, duration: float) -> tuple[str, list[float]]:
+    """Markdown table: the physics step timed inside a scheme-2 run and alone at the run's
+    states, per round; and the ratios."""
+    sim = build_simulator(SCHEME2)
+    step = sim._step
+    inside: list[float] = []
+    clock = time.perf_counter
+
+    def timed_step(q, v, dt):
+        t0 = clock()
+        out = step(q, v, dt)
+        inside.append(clock() - t0)
+        return out
+
+    rows, ratios = [], []
+    for k in range(rounds):
+        inside.clear()
+        sim._step = timed_step
+        result = sim.run(duration=duration)
+        sim._step = step
+        t_in = statistics.median(inside[len(inside) // 4:])
+        alone = []
+        for i in range(len(result.t) // 4, len(result.t) - 1, 4):
+            q, v = result.q_pin[i].copy(), result.v[i].copy()
+            t0 = clock()
+            for _ in range(5):
+                step(q, v, sim.config.dt)
+            alone.append((clock() - t0) / 5)
+        t_alone = statistics.median(alone)
+        ratios.append(t_in / t_alone)
+        rows.append((str(k + 1), f"{t_in * 1e6:.1f}", f"{t_alone * 1e6:.1f}",
+                     f"{t_in / t_alone:.2f}"))
+    table = markdown_table(("round", "in the run [us]", "alone [us]", "ratio"), rows)
+    return table, ratios
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the physics/control step table and the paper runs' real-time factors."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -191,7 +232,12 @@ def main(argv: list[str] | None = None) -> int:
     print("\n## Real-time factor of the paper runs (Simulator.run, no output files)\n")
     table, rtfs = real_time_factors(duration, runs)
     print(table)
-    ok = finite([t for s in samples.values() for t in s]) and finite(rtfs)
+
+    print("\n## The physics step inside the scheme-2 run against alone (same states)\n")
+    table, ratios = in_loop_against_alone(1 if args.quick else 5, 0.1 if args.quick else 2.0)
+    print(table)
+    print(f"\nmedian ratio {statistics.median(ratios):.2f}")
+    ok = finite([t for s in samples.values() for t in s]) and finite(rtfs) and finite(ratios)
     return 0 if ok else 1
 
 
