@@ -167,39 +167,55 @@ def real_time_factors(duration: float | None, repeat: int) -> tuple[str, list[fl
     return table, rtfs
 
 
-def in_loop_against_alone(rounds: int, duration: float) -> tuple[str, list[float]]:
+class _HeldZero:
+    """A controller that returns zeros: the loop without the control step's work."""
+
+    def __init__(self, nv: int) -> None:
+        self.tau = np.zeros(nv)
+
+    def reset(self, system, state) -> None:
+        pass
+
+    def __call__(self, measurement) -> np.ndarray:
+        return self.tau
+
+
+def in_loop_against_alone(rounds: int, duration: float) -> tuple[str, dict[str, list[float]]]:
     """Markdown table: the physics step timed inside a scheme-2 run and alone at the run's
-    states, per round; and the ratios."""
-    sim = build_simulator(SCHEME2)
-    step = sim._step
-    inside: list[float] = []
+    states, per round, with the scheme-2 loop and with a controller holding zero."""
     clock = time.perf_counter
-
-    def timed_step(q, v, dt):
-        t0 = clock()
-        out = step(q, v, dt)
-        inside.append(clock() - t0)
-        return out
-
-    rows, ratios = [], []
+    controllers = {"scheme-2 loop": None, "held zero": None}
+    rows, ratios = [], {name: [] for name in controllers}
+    sims = {name: build_simulator(SCHEME2) for name in controllers}
+    sims["held zero"].controller = _HeldZero(sims["held zero"].system.nv)
     for k in range(rounds):
-        inside.clear()
-        sim._step = timed_step
-        result = sim.run(duration=duration)
-        sim._step = step
-        t_in = statistics.median(inside[len(inside) // 4:])
-        alone = []
-        for i in range(len(result.t) // 4, len(result.t) - 1, 4):
-            q, v = result.q_pin[i].copy(), result.v[i].copy()
-            t0 = clock()
-            for _ in range(5):
-                step(q, v, sim.config.dt)
-            alone.append((clock() - t0) / 5)
-        t_alone = statistics.median(alone)
-        ratios.append(t_in / t_alone)
-        rows.append((str(k + 1), f"{t_in * 1e6:.1f}", f"{t_alone * 1e6:.1f}",
-                     f"{t_in / t_alone:.2f}"))
-    table = markdown_table(("round", "in the run [us]", "alone [us]", "ratio"), rows)
+        for name, sim in sims.items():
+            step = sim._step
+            inside: list[float] = []
+
+            def timed_step(q, v, dt, step=step, inside=inside):
+                t0 = clock()
+                out = step(q, v, dt)
+                inside.append(clock() - t0)
+                return out
+
+            sim._step = timed_step
+            result = sim.run(duration=duration)
+            sim._step = step
+            t_in = statistics.median(inside[len(inside) // 4:])
+            alone = []
+            for i in range(len(result.t) // 4, len(result.t) - 1, 4):
+                q, v = result.q_pin[i].copy(), result.v[i].copy()
+                t0 = clock()
+                for _ in range(5):
+                    step(q, v, sim.config.dt)
+                alone.append((clock() - t0) / 5)
+            t_alone = statistics.median(alone)
+            ratios[name].append(t_in / t_alone)
+            rows.append((str(k + 1), name, f"{t_in * 1e6:.1f}", f"{t_alone * 1e6:.1f}",
+                         f"{t_in / t_alone:.2f}"))
+    table = markdown_table(("round", "controller", "in the run [us]", "alone [us]", "ratio"),
+                           rows)
     return table, ratios
 
 
@@ -236,8 +252,11 @@ def main(argv: list[str] | None = None) -> int:
     print("\n## The physics step inside the scheme-2 run against alone (same states)\n")
     table, ratios = in_loop_against_alone(1 if args.quick else 5, 0.1 if args.quick else 2.0)
     print(table)
-    print(f"\nmedian ratio {statistics.median(ratios):.2f}")
-    ok = finite([t for s in samples.values() for t in s]) and finite(rtfs) and finite(ratios)
+    print()
+    for name, r in ratios.items():
+        print(f"- {name}: median ratio {statistics.median(r):.2f}")
+    ok = (finite([t for s in samples.values() for t in s]) and finite(rtfs)
+          and finite([x for r in ratios.values() for x in r]))
     return 0 if ok else 1
 
 
