@@ -97,6 +97,7 @@ def step_cases(sim: Simulator, m: Measurement) -> dict[str, Callable[[], object]
         "physics": lambda: sim._step(q, v, dt),
         "control": control_step,
         "ik": lambda: loop.ik.solve(state),
+        "daqp": loop.ik._daqp_call,  # the problem the last solve loaded
         "force": lambda: loop.force.compute(m, J_pos, x_dot, loop.f_desired, loop.dt),
         "motion": lambda: loop.motion.compute(m, reference, loop.dt),
         "allocation": lambda: fresh_allocation(tau),
@@ -112,6 +113,7 @@ LABELS = {
     "physics": "physics step",
     "control": "control step (scheme 2 loop + allocation)",
     "ik": "- IK: 3-level HQP (daqp-hierarchical)",
+    "daqp": "  - of which DAQP's solve alone",
     "force": "- force scheme 2 (eq. 14)",
     "motion": "- motion: adaptive VD (eq. 21-30)",
     "allocation": "- allocation (Actuators.set_command)",
