@@ -66,6 +66,18 @@ def test_batched_attitude_error_matches_quaternion_formula(rng):
         assert abs(eta[k] ** 2 + eps[k] @ eps[k] - 1.0) < 1e-12
 
 
+def _error_rate(ctrl, update, model, st, st_r, h):
+    """Central difference of ``ctrl.e`` along constant body velocities: ``update``
+    (measurement, reference) refreshes e at the states moved by +-h."""
+    e = []
+    for sign in (1.0, -1.0):
+        ref = MotionReference(pin.integrate(model, st_r.q_pin, sign * h * st_r.v), st_r.v,
+                              np.zeros(9))
+        update(_measure(pin.integrate(model, st.q_pin, sign * h * st.v), st.v), ref)
+        e.append(ctrl.e.copy())
+    return (e[0] - e[1]) / (2 * h)
+
+
 def test_model_based_error_rate_is_the_time_derivative(paper_system, rng):
     """The analytic d/dt [R^T eta1~; eps~; q~] of the model-based law (eq. 19) equals a
     central difference along constant body velocities (error O(h^2) ~ 1e-10)."""
@@ -76,14 +88,8 @@ def test_model_based_error_rate_is_the_time_derivative(paper_system, rng):
         ref = MotionReference(st_r.q_pin, st_r.v, np.zeros(9))
         ctrl._sliding(_measure(st.q_pin, st.v), ref)
         analytic = ctrl._e_dot(_measure(st.q_pin, st.v), ref).copy()
-        e = []
-        for sign in (1.0, -1.0):
-            ref_t = MotionReference(pin.integrate(model, st_r.q_pin, sign * h * st_r.v),
-                                    st_r.v, np.zeros(9))
-            ctrl._sliding(_measure(pin.integrate(model, st.q_pin, sign * h * st.v), st.v),
-                          ref_t)
-            e.append(ctrl.e.copy())
-        np.testing.assert_allclose(analytic, (e[0] - e[1]) / (2 * h), atol=1e-7)
+        np.testing.assert_allclose(
+            analytic, _error_rate(ctrl, ctrl._sliding, model, st, st_r, h), atol=1e-7)
 
 
 def test_virtual_decomposition_error_rate_is_the_time_derivative(paper_system, rng):
@@ -96,14 +102,8 @@ def test_virtual_decomposition_error_rate_is_the_time_derivative(paper_system, r
         ctrl.compute(_measure(st.q_pin, st.v), MotionReference(st_r.q_pin, st_r.v,
                                                                 np.zeros(9)), DT)
         analytic = ctrl.e_dot.copy()
-        e = []
-        for sign in (1.0, -1.0):
-            ref_t = MotionReference(pin.integrate(model, st_r.q_pin, sign * h * st_r.v),
-                                    st_r.v, np.zeros(9))
-            ctrl._kinematics(_measure(pin.integrate(model, st.q_pin, sign * h * st.v), st.v),
-                             ref_t)
-            e.append(ctrl.e.copy())
-        np.testing.assert_allclose(analytic, (e[0] - e[1]) / (2 * h), atol=1e-7)
+        np.testing.assert_allclose(
+            analytic, _error_rate(ctrl, ctrl._kinematics, model, st, st_r, h), atol=1e-7)
 
 
 def test_full_rigid_regressor_block_is_pinocchios_body_regressor(paper_system, rng):

@@ -84,7 +84,6 @@ class Dynamics:
         and write the wrenches straight into ``fext`` when each link is its joint's frame."""
         self._R_v = Stacked(self.data.oMi, [self.free_flyer], lambda m: m.rotation)
         self._R_v_row = self._R_v.array[0]
-        self._current_set = False
         self._fext_direct = False
         if not nb:
             return
@@ -128,11 +127,10 @@ class Dynamics:
         """
         self._R_v.refresh()
         R_v = self._R_v_row
-        if current is not None:
-            np.matmul(current, R_v, out=self.axes_world[:, 0])
-        elif self._current_set:
+        if current is None:
             self.axes_world[:, 0] = 0.0
-        self._current_set = current is not None
+        else:
+            np.matmul(current, R_v, out=self.axes_world[:, 0])
         self.axes_world[:, 1] = R_v[2]
         np.matmul(self.J_b[:, 3:6, 3:6], self.axes_world, out=self.hdata.axes)
 

@@ -32,6 +32,7 @@ class Channels:
         self.sizes = [int(np.prod(s, dtype=int)) for s in self.shapes]
         self.offsets = np.concatenate([[0], np.cumsum(self.sizes, dtype=int)]).tolist()
         self.what = what
+        self._index = {name: i for i, name in enumerate(self.names)}
         self.buffer = np.zeros((n, self.offsets[-1]))
         self._rows = list(self.buffer)  # a view per record, made once
 
@@ -53,11 +54,11 @@ class Channels:
         Raises:
             UvmsError: unknown channel or a size other than the first record's.
         """
-        if name not in self.names:
+        i = self._index.get(name)
+        if i is None:
             raise UvmsError(f"{self.what} '{name}' appeared after the first record; the "
                             f"channels are fixed then: {self.names}.")
         flat = np.ravel(np.asarray(value, dtype=float))
-        i = self.names.index(name)
         if flat.size != self.sizes[i]:
             raise UvmsError(f"{self.what} '{name}' changed size from {self.sizes[i]} to "
                             f"{flat.size} during the run; expected a fixed shape "
@@ -76,7 +77,6 @@ class TelemetryChannels(Channels):
 
     def __init__(self, first: Mapping[str, np.ndarray], n: int) -> None:
         super().__init__({k: np.shape(v) for k, v in first.items()}, n, "telemetry signal")
-        self._index = {name: i for i, name in enumerate(self.names)}
         self._values: list = [None] * len(self.names)   # objects whose flat view is live
         self._flat: list[np.ndarray] = [np.zeros(size) for size in self.sizes]
 

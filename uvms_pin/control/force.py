@@ -53,11 +53,8 @@ class _ExplicitForce(ForceScheme):
         self.in_contact = False
         self.resets = 0
         self._out = ForceOutput(np.zeros(nv), np.zeros(nv))
-        self._fd_key: np.ndarray | None = None
-        self._direction = np.zeros(3)
-        self._fd_list = [0.0, 0.0, 0.0]
+        self._fd_list: list[float] | None = None   # f_d of the last call, and its direction
         self._n_list = [0.0, 0.0, 0.0]
-        self._integral = [0.0, 0.0, 0.0]
         self._telemetry: dict[str, np.ndarray] | None = None
 
     def reset(self, state) -> None:
@@ -66,7 +63,6 @@ class _ExplicitForce(ForceScheme):
         self.u_F[:] = 0.0
         self.in_contact = False
         self.resets = 0
-        self._integral = [0.0, 0.0, 0.0]
 
     def _update_contact(self, along: float) -> None:
         if self.in_contact and along < self.params.contact_off:
@@ -77,28 +73,26 @@ class _ExplicitForce(ForceScheme):
 
     def _set_direction(self, f_desired: np.ndarray) -> None:
         norm = float(np.sqrt(f_desired @ f_desired))
-        self._direction = f_desired / norm if norm > 0 else np.zeros(3)
-        self._fd_key = np.array(f_desired, dtype=float)
-        self._fd_list = self._fd_key.tolist()
-        self._n_list = self._direction.tolist()
+        direction = f_desired / norm if norm > 0 else np.zeros(3)
+        self._fd_list = f_desired.tolist()
+        self._n_list = direction.tolist()
 
     def _pid_terms(self, measurement, x_dot: np.ndarray, f_desired: np.ndarray,
                    dt: float) -> tuple[list[float], list[float], list[float]]:
         """(f~, f_dot estimate, int f~) as lists, after updating the contact state and the
         integral.  Scalar math on purpose: these are 3-vectors, where NumPy's per-call
         overhead would dominate."""
-        if self._fd_key is None or f_desired.tolist() != self._fd_list:
+        fd = f_desired.tolist()
+        if fd != self._fd_list:
             self._set_direction(f_desired)
         fx, fy, fz = measurement.force.tolist()
-        fdx, fdy, fdz = self._fd_list
         nx, ny, nz = self._n_list
         self._update_contact(fx * nx + fy * ny + fz * nz)
-        err = [fdx - fx, fdy - fy, fdz - fz]
-        integral = self._integral
+        err = [fd[0] - fx, fd[1] - fy, fd[2] - fz]
         if self.in_contact or not self.params.reset_integrator:
-            integral = self._integral = [i + e * dt for i, e in zip(integral, err, strict=True)]
-        elif integral != [0.0, 0.0, 0.0]:
-            integral = self._integral = [0.0, 0.0, 0.0]  # eq. 31: no force along f_d
+            integral = [i + e * dt for i, e in zip(self.integral.tolist(), err, strict=True)]
+        else:
+            integral = [0.0, 0.0, 0.0]  # eq. 31: no force along f_d -> reset the integrator
         k_e = self.params.stiffness_estimate
         vx, vy, vz = x_dot.tolist()
         if self.params.derivative_axes == "all":
