@@ -38,10 +38,10 @@ import pinocchio as pin
 from common import ROOT, Stats, finite, header, interleaved, markdown_table, ratio
 
 from uvms_pin.control import MotionReference
-from uvms_pin.integrators import integrators
+from uvms_pin.physics.integrators import integrators
+from uvms_pin.physics.state import State
 from uvms_pin.runner import build_simulator
-from uvms_pin.sim import Controller, Measurement, Run, Simulator
-from uvms_pin.state import State
+from uvms_pin.sim.simulator import Controller, Measurement, Run, Simulator
 
 SCHEME1 = ROOT / "configs" / "paper_scheme1.yaml"
 SCHEME2 = ROOT / "configs" / "paper_scheme2.yaml"

@@ -1,4 +1,4 @@
-"""Time ``uvms_pin.plots.write_figures`` (the three PNGs of Figs 5-9 of one run), split into
+"""Time ``uvms_pin.outputs.plots.write_figures`` (the three PNGs of Figs 5-9 of one run), split into
 its phases, for the working tree beside the committed version (``git show HEAD:...``).
 
 The result drawn is the scheme-2 case study (configs/paper_scheme2.yaml, 20 s, two planes;
@@ -98,20 +98,20 @@ class PhaseTimer:
 
 
 def head_source() -> str | None:
-    """uvms_pin/plots.py as committed (HEAD), or None without git."""
-    proc = subprocess.run(["git", "show", "HEAD:uvms_pin/plots.py"], cwd=ROOT,
+    """uvms_pin/outputs/plots.py as committed (HEAD), or None without git."""
+    proc = subprocess.run(["git", "show", "HEAD:uvms_pin/outputs/plots.py"], cwd=ROOT,
                           capture_output=True, text=True, check=False)
     return proc.stdout if proc.returncode == 0 else None
 
 
 def load_impl(impl: str, head_file: Path):
-    """The plots module of ``impl``: HEAD's loaded as uvms_pin._plots_head (its relative
-    imports resolve in the installed package), or the working tree's uvms_pin.plots."""
+    """The plots module of ``impl``: HEAD's loaded as uvms_pin.outputs._plots_head (its relative
+    imports resolve in the installed package), or the working tree's uvms_pin.outputs.plots."""
     if impl == "working tree":
-        import uvms_pin.plots
+        import uvms_pin.outputs.plots
 
-        return uvms_pin.plots
-    name = "uvms_pin._plots_head"
+        return uvms_pin.outputs.plots
+    name = "uvms_pin.outputs._plots_head"
     spec = importlib.util.spec_from_file_location(name, head_file)
     module: ModuleType = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
@@ -133,7 +133,7 @@ def import_matplotlib(impl: str) -> None:
 
 def child(impl: str, result_file: Path, head_file: Path, out: Path) -> None:
     """One cold sample (in a fresh process): import, then the first write_figures."""
-    from uvms_pin.results import load_result
+    from uvms_pin.sim.results import load_result
 
     result = load_result(result_file)
     module = load_impl(impl, head_file)
@@ -185,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
     rounds = 1 if args.quick else args.rounds
     source = head_source()
     if source is None:
-        print("git show HEAD:uvms_pin/plots.py failed: no baseline to compare.", file=sys.stderr)
+        print("git show HEAD:uvms_pin/outputs/plots.py failed: no baseline to compare.",
+              file=sys.stderr)
         return 1
 
     from uvms_pin.runner import build_simulator
@@ -224,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
                                                      "paper_scheme2")
         sizes = {impl: png_sizes(folders[impl], names) for impl in IMPLS}
 
-    print(header("uvms_pin.plots.write_figures: the three figures of a scheme-2 run",
+    print(header("uvms_pin.outputs.plots.write_figures: the three figures of a scheme-2 run",
                  rounds, 1))
     print(f"\nresult: {result.t.size} samples ({result.t[-1]:.0f} s), planes "
           f"{', '.join(result.meta['planes'])}. Times in ms, median (min-max); "

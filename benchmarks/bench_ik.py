@@ -131,7 +131,7 @@ def _table(title, system, state, weights, levels, n, warmup) -> None:
 
     base = statistics.median(rows[0][1])
     print(f"\n{title}: one solve, {n} runs each "
-          f"(numpy {np.__version__}, pinocchio {uvms_pin.system.pin.__version__})")
+          f"(numpy {np.__version__}, pinocchio {uvms_pin.sim.system.pin.__version__})")
     head = f"| {'solver':36s} | median us | min us | max us | ratio | max abs diff |"
     print(head)
     print("|" + "|".join("-" * (len(c)) for c in head.split("|")[1:-1]) + "|")

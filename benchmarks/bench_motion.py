@@ -37,11 +37,11 @@ from bench_control import SCHEME2, settle, step_cases
 from common import Stats, interleaved
 
 import uvms_pin
-from uvms_pin import kinematics as kin
 from uvms_pin.control import MotionReference, make_motion_controller
 from uvms_pin.control.motion import VirtualDecompositionController
-from uvms_pin.hydrodynamics import cross_rows
-from uvms_pin.sim import Measurement
+from uvms_pin.physics import kinematics as kin
+from uvms_pin.physics.hydrodynamics import cross_rows
+from uvms_pin.sim.simulator import Measurement
 
 ROOT = Path(__file__).resolve().parent.parent
 JOINTS = (3, 6, 12, 24)

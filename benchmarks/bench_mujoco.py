@@ -42,7 +42,7 @@ from common import ROOT, Stats, finite, header, interleaved, markdown_table, rat
 
 import uvms_pin
 from uvms_pin.config import SimulationConfig
-from uvms_pin.sim import Simulator
+from uvms_pin.sim.simulator import Simulator
 
 URDF = ROOT / "urdf" / "uvms_paper.urdf"
 RHO = 1025.0          # [kg/m^3] sea water, as the configs

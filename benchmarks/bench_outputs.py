@@ -8,11 +8,11 @@ on the simulation and on writing its outputs, with the replay before and after s
 Two measurements, each side by side:
 
 * **cold, as ``uvms-pin run`` pays it.** Each round starts one fresh Python process per
-  replay implementation (this checkout's ``uvms_pin/viz.py``, and the baseline's, by default
-  ``git show HEAD:uvms_pin/viz.py`` loaded into a temporary module), in alternating order.
+  replay implementation (this checkout's ``uvms_pin/outputs/viz.py``, and the baseline's, by default
+  ``git show HEAD:uvms_pin/outputs/viz.py`` loaded into a temporary module), in alternating order.
   Each process times, in the order the run writes them: the setup (``import uvms_pin`` and
   ``build_simulator``), the simulation (``Simulator.run``), ``results.npz``, the figures
-  (``uvms_pin.plots.write_figures``), the summary (``summarize`` and ``summary.json``) and
+  (``uvms_pin.outputs.plots.write_figures``), the summary (``summarize`` and ``summary.json``) and
   the replay (``write_replay_html``).  Each stage's first call is what is timed, imports
   included (matplotlib for the figures, meshcat and pinocchio.visualize for the replay), as
   in the run.  Medians over the rounds, with min and max.
@@ -66,21 +66,21 @@ out = Path(args["out"])
 stage("results.npz", lambda: result.save(out / "results.npz"))
 
 def figures():
-    from uvms_pin.plots import write_figures
+    from uvms_pin.outputs.plots import write_figures
     return write_figures(result, out, sim.system.config.name)
 
 def summary():
-    from uvms_pin.metrics import summarize
-    from uvms_pin.results import write_atomic_text
+    from uvms_pin.analysis.metrics import summarize
+    from uvms_pin.sim.results import write_atomic_text
     write_atomic_text(out / "summary.json", json.dumps(summarize(result), indent=2) + "\n")
 
 def replay():
     if args["viz"] is None:
-        from uvms_pin.viz import write_replay_html
+        from uvms_pin.outputs.viz import write_replay_html
     else:
         import types
-        mod = types.ModuleType("uvms_pin._viz_baseline")
-        mod.__package__ = "uvms_pin"
+        mod = types.ModuleType("uvms_pin.outputs._viz_baseline")
+        mod.__package__ = "uvms_pin.outputs"
         sys.modules[mod.__name__] = mod
         source = Path(args["viz"]).read_text(encoding="utf-8")
         exec(compile(source, args["viz"], "exec"), mod.__dict__)
@@ -96,15 +96,15 @@ print(json.dumps(times))
 
 
 def baseline_source(rev: str) -> str:
-    """``uvms_pin/viz.py`` at git revision ``rev``."""
-    return subprocess.run(["git", "show", f"{rev}:uvms_pin/viz.py"], cwd=ROOT, check=True,
+    """``uvms_pin/outputs/viz.py`` at git revision ``rev``."""
+    return subprocess.run(["git", "show", f"{rev}:uvms_pin/outputs/viz.py"], cwd=ROOT, check=True,
                           capture_output=True, text=True).stdout
 
 
 def load_module(source: str, name: str) -> types.ModuleType:
-    """``source`` (a version of uvms_pin/viz.py) as a module of the uvms_pin package."""
-    mod = types.ModuleType(f"uvms_pin.{name}")
-    mod.__package__ = "uvms_pin"
+    """``source`` (a version of uvms_pin/outputs/viz.py) as a module of the uvms_pin package."""
+    mod = types.ModuleType(f"uvms_pin.outputs.{name}")
+    mod.__package__ = "uvms_pin.outputs"
     sys.modules[mod.__name__] = mod
     exec(compile(source, f"<{name}>", "exec"), mod.__dict__)
     return mod
@@ -198,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=5, help="cold rounds (and warm rounds)")
     parser.add_argument("--baseline", default="HEAD",
-                        help="git revision whose uvms_pin/viz.py is the old replay (HEAD)")
+                        help="git revision whose uvms_pin/outputs/viz.py is the old replay (HEAD)")
     parser.add_argument("--quick", action="store_true",
                         help="1 round, 2 s simulated: a smoke test, the numbers mean nothing")
     args = parser.parse_args(argv)
@@ -206,9 +206,9 @@ def main(argv: list[str] | None = None) -> int:
     duration = 2.0 if args.quick else None
 
     old_source = baseline_source(args.baseline)
-    here = (ROOT / "uvms_pin" / "viz.py").read_text(encoding="utf-8")
+    here = (ROOT / "uvms_pin" / "outputs" / "viz.py").read_text(encoding="utf-8")
     print(f"# The main job's own cost: {CONFIG}\n\n{versions_line()}.\n"
-          f"Old replay: uvms_pin/viz.py at {args.baseline}; new: this checkout's."
+          f"Old replay: uvms_pin/outputs/viz.py at {args.baseline}; new: this checkout's."
           + ("\nNOTE: the baseline's viz.py is this checkout's: pass --baseline REV, the "
              "commit before the change." if old_source == here else ""))
 
@@ -272,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
 
         # warm: both implementations in this process, on one result
         import uvms_pin  # noqa: F401
-        from uvms_pin import viz as new_viz
+        from uvms_pin.outputs import viz as new_viz
         from uvms_pin.runner import build_simulator
 
         old_viz = load_module(old_source, "_viz_baseline")

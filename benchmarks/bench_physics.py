@@ -20,8 +20,8 @@ import pinocchio as pin
 
 import uvms_pin
 from uvms_pin.config import SimulationConfig
-from uvms_pin.integrators import integrators
-from uvms_pin.sim import Simulator
+from uvms_pin.physics.integrators import integrators
+from uvms_pin.sim.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -30,9 +30,9 @@ from bench_motion import chain_urdf
 from common import Stats, finite, fit_exponent, header, interleaved, markdown_table, ratio
 
 import uvms_pin
-from uvms_pin import kinematics as kin
 from uvms_pin.control import MotionReference, make_motion_controller
-from uvms_pin.sim import Measurement, Simulator
+from uvms_pin.physics import kinematics as kin
+from uvms_pin.sim.simulator import Measurement, Simulator
 
 JOINTS = (3, 6, 12, 24)
 CASES = ("floor", "physics", "vd")

@@ -66,7 +66,7 @@ control:
       lambda_s: [1.0, 4.0]
       boundary_layer: [0.05, 0.05]
       restoring_error: 0.0
-goals:                                   # what success is (uvms_pin.goals)
+goals:                                   # what success is (uvms_pin.analysis.goals)
   station: {position_m: 0.05, attitude_deg: 3.0}   # within 5 cm and 3 deg of the start, all run
   settles: {speed_mm_s: 1.0, after_s: 20.0}        # at rest over the last 10 s
   max_saturation_fraction: 0.0                     # the thrusters hold it with margin

@@ -129,7 +129,7 @@ NB01 = [
 
 
     def show_figures(result, label):
-        """The paper's figures (uvms_pin.plots, as `uvms-pin run` writes them), inline."""
+        """The paper's figures (uvms_pin.outputs.plots, as `uvms-pin run` writes them), inline."""
         folder = OUT / label
         folder.mkdir(exist_ok=True)
         for name in plots.write_figures(result, folder, label):
@@ -154,7 +154,7 @@ NB01 = [
     md('''
     ## Summary numbers
 
-    `uvms_pin.metrics.summarize` gives what `uvms-pin run` prints and writes to
+    `uvms_pin.analysis.metrics.summarize` gives what `uvms-pin run` prints and writes to
     `summary.json` (steady values: mean over the last 2 s). The README's table holds the
     numbers of the full 20 s runs.
     '''),
@@ -263,8 +263,8 @@ NB02 = [
     import uvms_pin
     from uvms_pin import runner, viz
     from uvms_pin.config import deep_merge
-    from uvms_pin.model import resolve_uri
-    from uvms_pin.system import link_masses
+    from uvms_pin.model.uvms_model import resolve_uri
+    from uvms_pin.sim.system import link_masses
 
     DURATION = 2.0 if SHORT else 5.0       # [s] simulated
     FRAMES = 40 if SHORT else 300          # replay keyframes
@@ -748,7 +748,7 @@ NB04 = [
         register_motion_controller,
     )
     from uvms_pin.errors import ConfigError
-    from uvms_pin.sim import Measurement
+    from uvms_pin.sim.simulator import Measurement
 
     DURATION = 3.0 if SHORT else 20.0
     %matplotlib inline
@@ -968,7 +968,7 @@ NB05 = [
 
     import uvms_pin
     from uvms_pin import metrics, viz
-    from uvms_pin.system import link_masses
+    from uvms_pin.sim.system import link_masses
 
     CONFIG = ROOT / "configs" / "bluerov2_alpha5_push.yaml"
     F_TARGET, BAND, WINDOW = 10.0, 0.2, (18.0, 20.0)   # [N], [N], [s]: the config's claim
@@ -1017,7 +1017,7 @@ NB05 = [
     '''),
     code('''
     act = cfg.actuators
-    limits = uvms_pin.sim.Simulator(system).start().data.actuators
+    limits = uvms_pin.sim.simulator.Simulator(system).start().data.actuators
     print(f"allocation: {act.allocation}")
     print(f"{'':4} {'position [m]':^26} {'direction':^26} {'forward [N]':>12} "
           f"{'reverse [N]':>12} {'lag [s]':>8}")

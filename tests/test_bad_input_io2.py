@@ -29,9 +29,9 @@ import uvms_pin
 from uvms_pin import runner
 from uvms_pin.campaign.plan import make_plan
 from uvms_pin.campaign.spec import campaign_from_dict, load_campaign
-from uvms_pin.data import ShippedNameWarning
+from uvms_pin.config.shipped import ShippedNameWarning
 from uvms_pin.errors import OutputError
-from uvms_pin.results import load_result
+from uvms_pin.sim.results import load_result
 
 from .bad_input.rows_cli import short_config
 from .bad_input.rows_io2 import _Returns, _system, nan_result
@@ -291,7 +291,7 @@ def test_view_skips_nan_samples_with_a_warning(tmp_path):
         f"uvms-pin: warning: {path}: 6 of 21 samples hold NaN or Inf (in q_pin, thrust; "
         "t = 0.03 to 0.14 s); the replay skips them and shows the other 15."]
     assert (tmp_path / "R.html").stat().st_size > 0
-    from uvms_pin.viz import replay_html
+    from uvms_pin.outputs.viz import replay_html
 
     run = load_result(path)
     with pytest.warns(UserWarning, match="6 of 21 samples"):

@@ -18,14 +18,10 @@ import yaml
 
 import uvms_pin
 from uvms_pin.config import ExtendsWarning, SimulationConfig
-from uvms_pin.hydrodynamics import (
-    ENVELOPE_RATIO_MAX,
-    ENVELOPE_RATIO_MIN,
-    FreeSurface,
-    HydroWarning,
-)
+from uvms_pin.model.hydro_params import HydroWarning
+from uvms_pin.physics.free_surface import ENVELOPE_RATIO_MAX, ENVELOPE_RATIO_MIN, FreeSurface
 from uvms_pin.runner import build_simulator
-from uvms_pin.sim import Simulator
+from uvms_pin.sim.simulator import Simulator
 
 from .bad_input import rows_model2
 from .bad_input.rows import ConfigRow

@@ -18,10 +18,10 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import kinematics as kin
+from uvms_pin.analysis.metrics import summarize
 from uvms_pin.config import SimulationConfig
-from uvms_pin.metrics import summarize
-from uvms_pin.sim import Controller, Simulator
+from uvms_pin.physics import kinematics as kin
+from uvms_pin.sim.simulator import Controller, Simulator
 
 from .conftest import CONFIGS
 
@@ -128,7 +128,7 @@ def test_the_model_holds_the_published_numbers(rov):
     np.testing.assert_allclose(hydro.d_q[0], QUADRATIC)
     thrusters = rov.config.system.actuators.thrusters
     assert [(t.model, t.voltage) for t in thrusters] == [("t200", 16.0)] * 8
-    actuators = uvms_pin.sim.Simulator(rov).start().data.actuators
+    actuators = uvms_pin.sim.simulator.Simulator(rov).start().data.actuators
     np.testing.assert_allclose(actuators.max_thrust, [F_FWD] * 8, rtol=1e-12)
     np.testing.assert_allclose(actuators.max_reverse_thrust, [F_REV] * 8, rtol=1e-12)
 

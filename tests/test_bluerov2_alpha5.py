@@ -23,9 +23,9 @@ import pinocchio as pin
 import pytest
 
 import uvms_pin
+from uvms_pin.analysis.metrics import summarize
 from uvms_pin.errors import ModelError
-from uvms_pin.hydrodynamics import collision_shapes, estimate_from_shapes
-from uvms_pin.metrics import summarize
+from uvms_pin.model.hydro_estimates import collision_shapes, estimate_from_shapes
 
 from .conftest import ROOT
 from .test_viz import embedded_commands
@@ -282,7 +282,7 @@ def test_alpha5_volumes_are_the_sheets_and_so_are_its_shapes(push_system):
 def test_massless_fingers_must_stay_locked():
     """The fingers carry nothing of their own (link 4 holds the closed jaws): left free,
     the loader refuses the massless joints instead of building a singular mass matrix."""
-    from uvms_pin.model import build_model
+    from uvms_pin.model.uvms_model import build_model
 
     with pytest.raises(ModelError, match="massless"):
         build_model(URDF.read_text(), "end_effector")

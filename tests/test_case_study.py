@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_pin.metrics import contact_events, sign_flip_fraction
+from uvms_pin.analysis.metrics import contact_events, sign_flip_fraction
 from uvms_pin.runner import build_simulator
 
 from .conftest import CONFIGS

@@ -20,14 +20,14 @@ import numpy as np
 import pytest
 
 import uvms_pin
-from uvms_pin import catalog
-from uvms_pin.compose import STATION_GOALS, compose, write_composed
-from uvms_pin.compose_cli import add_compose_command, add_models_command
-from uvms_pin.data import urdf_dir
+from uvms_pin.analysis.metrics import summarize
+from uvms_pin.compose.commands import add_compose_command, add_models_command
+from uvms_pin.compose.composer import STATION_GOALS, compose, write_composed
+from uvms_pin.config.shipped import urdf_dir
 from uvms_pin.errors import ConfigError, ModelError
-from uvms_pin.metrics import summarize
-from uvms_pin.model import example_robot_data_share, resolve_uri
-from uvms_pin.report import judge_run
+from uvms_pin.model import catalog
+from uvms_pin.model.uvms_model import example_robot_data_share, resolve_uri
+from uvms_pin.outputs.run_report import judge_run
 from uvms_pin.runner import build_simulator
 
 #: pairs composed once for the module: (vehicle, arm)

@@ -9,7 +9,7 @@ import pytest
 import uvms_pin
 from uvms_pin.config import SimulationConfig
 from uvms_pin.errors import ConfigError, SimulationDiverged, StateError
-from uvms_pin.sim import Simulator
+from uvms_pin.sim.simulator import Simulator
 
 from .bodies import body_config, body_urdf, random_spd
 from .conftest import random_state
@@ -336,7 +336,7 @@ def test_divergence_names_time_and_dof(tmp_path):
 
 
 def test_sphere_estimate_is_exact():
-    from uvms_pin.hydrodynamics import ellipsoid_added_mass
+    from uvms_pin.model.hydro_estimates import ellipsoid_added_mass
 
     np.testing.assert_allclose(ellipsoid_added_mass(0.3, 0.3, 0.3, RHO)[:3],
                                0.5 * RHO * 4 / 3 * np.pi * 0.3 ** 3, rtol=1e-10)
@@ -411,7 +411,7 @@ def _check_views(system, rng):
 def test_still_water_shortcut_equals_a_zero_current(paper_system, rng):
     """current=None (the simulator's still-water path) gives exactly what a zero current
     gives, also right after a non-zero current (no left-over current axes)."""
-    from uvms_pin.dynamics import Dynamics
+    from uvms_pin.physics.dynamics import Dynamics
 
     shortcut = Dynamics(paper_system.model, paper_system.hydro, paper_system.contacts)
     explicit = Dynamics(paper_system.model, paper_system.hydro, paper_system.contacts)

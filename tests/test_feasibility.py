@@ -1,4 +1,5 @@
-"""The static feasibility check (uvms_pin.feasibility; issue 23 section 3, issue 24 case 5):
+"""The static feasibility check (uvms_pin.analysis.feasibility; issue 23 section 3, issue 24
+case 5):
 can the thrusters and joint motors hold the system still?
 
 The support function and the zonotope gauge are checked against hand-worked cases and a
@@ -18,8 +19,7 @@ import numpy as np
 import pytest
 
 import uvms_pin
-from uvms_pin.errors import ConfigError, FeasibilityError
-from uvms_pin.feasibility import (
+from uvms_pin.analysis.feasibility import (
     BuoyancyWarning,
     FeasibilityWarning,
     ThrusterEnvelope,
@@ -28,7 +28,8 @@ from uvms_pin.feasibility import (
     mission_target_state,
     support_function,
 )
-from uvms_pin.model import example_robot_data_share
+from uvms_pin.errors import ConfigError, FeasibilityError
+from uvms_pin.model.uvms_model import example_robot_data_share
 
 from .conftest import CONFIGS, ERD
 
@@ -183,7 +184,7 @@ def test_bluerov2_vertical_capacity_is_directional():
     thrusters = system.config.system.actuators.thrusters
     down = [i for i, t in enumerate(thrusters) if tuple(t.direction) == (0.0, 0.0, 1.0)]
     assert len(down) == 4
-    actuators = uvms_pin.actuators.Actuators(system.config.system.actuators, system.nv)
+    actuators = uvms_pin.physics.actuators.Actuators(system.config.system.actuators, system.nv)
     env = ThrusterEnvelope.from_actuators(actuators)
     down_cap, up_cap = env.axis_capacity()[:, 2]
     assert down_cap == pytest.approx(actuators.max_thrust[down].sum(), rel=1e-12)  # 205.7
@@ -245,11 +246,11 @@ def test_mission_target_reads_the_levels_targets():
     levels.append({"task": "roll_pitch_range", "params": {"limit_deg": 5.0}})
     cfg["initial_state"]["attitude_deg"] = [0.0, 0.0, 0.0]
     system = _load(cfg)
-    eta, joints = uvms_pin.kinematics.pin_q_to_paper(mission_target_state(system).q_pin)
+    eta, joints = uvms_pin.physics.kinematics.pin_q_to_paper(mission_target_state(system).q_pin)
     np.testing.assert_allclose(eta, [0.5, -0.2, 3.0, 0.0, 0.0, yaw], atol=1e-12)
     np.testing.assert_allclose(np.degrees(joints), [150.0, 60.0, 90.0, 90.0], atol=1e-12)
     paper = _load(_raw("paper_scheme1.yaml"))           # roll 15 deg; range 10 - 1 deg
-    eta, _ = uvms_pin.kinematics.pin_q_to_paper(mission_target_state(paper).q_pin)
+    eta, _ = uvms_pin.physics.kinematics.pin_q_to_paper(mission_target_state(paper).q_pin)
     np.testing.assert_allclose(np.degrees(eta[3:5]), [9.0, 0.0], atol=1e-12)
 
 
@@ -297,7 +298,7 @@ def test_push_at_300_n_is_refused_by_the_downward_capacity():
     system = _push(300.0)
     vertical = [i for i, t in enumerate(system.config.system.actuators.thrusters)
                 if t.direction[2] != 0]
-    actuators = uvms_pin.actuators.Actuators(system.config.system.actuators, system.nv)
+    actuators = uvms_pin.physics.actuators.Actuators(system.config.system.actuators, system.nv)
     down = actuators.max_thrust[vertical].sum()
     with pytest.raises(FeasibilityError) as err:
         check_feasibility(system)
@@ -320,7 +321,7 @@ def test_ur5_on_the_bluerov2_is_refused_naming_pitch_and_the_numbers():
     needed, available = map(float, re.search(
         r"needs ([\d.]+) N m along it, they give at most ([\d.]+) N m", message).groups())
     assert needed > available > 0
-    act = uvms_pin.actuators.Actuators(system.config.system.actuators, system.nv)
+    act = uvms_pin.physics.actuators.Actuators(system.config.system.actuators, system.nv)
     w = system.bias_forces(system.initial_state())[:6]
     u = solve_ls(act.B, w, lb=-act.max_reverse_thrust, ub=act.max_thrust, solver="daqp")
     assert np.linalg.norm(act.B @ u - w) > 0.1

@@ -10,7 +10,7 @@ import pytest
 
 import uvms_pin
 from uvms_pin.config import SimulationConfig
-from uvms_pin.sim import Simulator
+from uvms_pin.sim.simulator import Simulator
 
 from .bodies import body_config, body_urdf
 

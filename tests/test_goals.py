@@ -11,23 +11,21 @@ import pytest
 import yaml
 
 import uvms_pin
-import uvms_pin.data
-import uvms_pin.metrics
+import uvms_pin.analysis.metrics
+import uvms_pin.config.shipped
 import uvms_pin.runner
+from uvms_pin.analysis.goals import EXIT_GOALS_FAILED, evaluate_goals, run_warnings
 from uvms_pin.cli import main
-from uvms_pin.errors import ConfigError
-from uvms_pin.goals import (
-    EXIT_GOALS_FAILED,
+from uvms_pin.config.goal_schema import (
     AttitudeWithinGoal,
     ForceGoal,
     GoalsConfig,
     SettlesGoal,
     StationGoal,
     TrackingGoal,
-    evaluate_goals,
-    run_warnings,
 )
-from uvms_pin.results import Result
+from uvms_pin.errors import ConfigError
+from uvms_pin.sim.results import Result
 
 from .conftest import CONFIGS
 
@@ -71,7 +69,7 @@ def test_station_goal_position_and_geodesic_attitude():
     goals = GoalsConfig(station=StationGoal(position_m=0.05, attitude_deg=2.5))
     pos, att = evaluate_goals(goals, r)
     assert pos.measured == pytest.approx(0.03) and pos.passed
-    R = uvms_pin.kinematics.euler_to_rotation(np.radians([2.0, 0.0, 2.0]))
+    R = uvms_pin.physics.kinematics.euler_to_rotation(np.radians([2.0, 0.0, 2.0]))
     angle = math.degrees(math.acos((np.trace(R) - 1) / 2))
     assert att.measured == pytest.approx(angle, rel=1e-9) and angle > 2.8 and not att.passed
     # the excursion is before a 5 s window; a given target moves the station
@@ -191,17 +189,17 @@ def test_null_deletes_an_inherited_key_and_known_keys_are_the_users(tmp_path):
         assert f"'{internal}'" not in message
 
 
-@pytest.mark.parametrize("name", uvms_pin.data.shipped_names())
+@pytest.mark.parametrize("name", uvms_pin.config.shipped.shipped_names())
 def test_every_shipped_config_declares_its_goals_and_meets_them(name):
     """Each shipped config says what success is (its own `goals:`, or its base's), and a
     run of it meets every goal with no end-of-run warning beyond the ones its physics
     explains (the paper's release pitches 35 deg under the arm's weight)."""
     import warnings
 
-    from uvms_pin.report import RunWarning, judge_run
+    from uvms_pin.outputs.run_report import RunWarning, judge_run
     from uvms_pin.runner import build_simulator
 
-    path = uvms_pin.data.shipped_config(name)
+    path = uvms_pin.config.shipped.shipped_config(name)
     chain = [path]
     while "extends" in (data := yaml.safe_load(chain[-1].read_text())):
         chain.append(chain[-1].parent / data["extends"])
@@ -210,7 +208,7 @@ def test_every_shipped_config_declares_its_goals_and_meets_them(name):
     result = simulator.run()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        outcomes = judge_run(simulator.system, result, uvms_pin.metrics.summarize(result))
+        outcomes = judge_run(simulator.system, result, uvms_pin.analysis.metrics.summarize(result))
     failed = [o.line() for o in outcomes if not o.passed]
     assert not failed, failed
     expected = {"paper_release": 1, "bravo7_on_paper_box": 1}.get(name, 0)
@@ -236,8 +234,8 @@ def test_one_vocabulary_and_a_readable_result():
 def test_summary_keys_carry_units_and_old_names_still_read():
     """Every numeric summary key ends in its unit (or is a count, a fraction, a ratio);
     an old summary upgrades; an old name in a campaign criterion reads, converted."""
+    from uvms_pin.analysis.metrics import summarize, upgrade_summary
     from uvms_pin.campaign.spec import parse_criterion
-    from uvms_pin.metrics import summarize, upgrade_summary
 
     system = uvms_pin.load_system(CONFIGS / "paper_case_study.yaml")
     summary = summarize(uvms_pin.simulate(system, duration=0.1))

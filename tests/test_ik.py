@@ -29,7 +29,7 @@ from uvms_pin.ik.tasks import (
     orientation_task,
     position_task,
 )
-from uvms_pin.state import State
+from uvms_pin.physics.state import State
 
 ROOT = Path(__file__).resolve().parents[1]
 DEG = math.pi / 180.0
@@ -171,7 +171,7 @@ def test_manipulability_of_planar_arm_is_sin_q2(system):
 def test_roll_pitch_jacobian_is_jko_inverse(system):
     st = system.initial_state()
     J = ik.RollPitchRangeTask().jacobian(system, st)
-    Jko = uvms_pin.kinematics.J_ko(st.eta[3:])
+    Jko = uvms_pin.physics.kinematics.J_ko(st.eta[3:])
     np.testing.assert_allclose(J[:, 3:6], np.linalg.inv(Jko)[:2], atol=1e-14)
     np.testing.assert_allclose(J[:, :3], 0.0)
     np.testing.assert_allclose(J[:, 6:], 0.0)

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import uvms_pin
-from uvms_pin.actuators import Actuators, allocation_matrix
 from uvms_pin.cli import main
 from uvms_pin.config import ActuatorsConfig, ForceSensorConfig, ThrusterConfig
 from uvms_pin.errors import ConfigError, SensorError, UvmsError
-from uvms_pin.results import Result, load_result
-from uvms_pin.sensors import ForceSensor
+from uvms_pin.physics.actuators import Actuators, allocation_matrix
+from uvms_pin.physics.sensors import ForceSensor
+from uvms_pin.sim.results import Result, load_result
 
 from .conftest import CONFIGS
 

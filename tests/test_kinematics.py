@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from uvms_pin import kinematics as kin
+from uvms_pin.physics import kinematics as kin
 
 from .conftest import random_state
 

@@ -13,10 +13,11 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import dynamics as dynamics_mod
 from uvms_pin.errors import ConfigError
-from uvms_pin.hydrodynamics import TERMS, HydroModel, HydroTerms
-from uvms_pin.sim import Simulator
+from uvms_pin.model.hydro_params import TERMS, HydroTerms
+from uvms_pin.physics import dynamics as dynamics_mod
+from uvms_pin.physics.hydrodynamics import HydroModel
+from uvms_pin.sim.simulator import Simulator
 
 from .conftest import CONFIGS, load_quiet
 
@@ -136,7 +137,7 @@ def test_dynamics_model_is_built_once_per_system(system, monkeypatch):
 
 
 def test_a_standalone_dynamics_matches_one_on_the_shared_model(paper_system, rng):
-    from uvms_pin.dynamics import Dynamics
+    from uvms_pin.physics.dynamics import Dynamics
 
     from .conftest import random_state
 

@@ -14,7 +14,6 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import kinematics as kin
 from uvms_pin.control import MotionReference, ReferenceTracker, make_motion_controller
 from uvms_pin.control.motion import (
     FULL_COLUMNS,
@@ -25,7 +24,8 @@ from uvms_pin.control.motion import (
     full_parameters,
     restoring_parameters,
 )
-from uvms_pin.sim import Measurement, Simulator
+from uvms_pin.physics import kinematics as kin
+from uvms_pin.sim.simulator import Measurement, Simulator
 
 from .conftest import CONFIGS, ROOT
 

@@ -18,7 +18,7 @@ import pytest
 from uvms_pin import runner
 from uvms_pin.cli import main
 from uvms_pin.errors import OutputError
-from uvms_pin.results import load_result
+from uvms_pin.sim.results import load_result
 
 from .bad_input.rows_cli import campaign, fake_result, short_config
 
@@ -235,7 +235,7 @@ def test_a_write_error_leaves_the_old_run(tmp_path, monkeypatch):
     def full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("uvms_pin.results.Result.save", full)
+    monkeypatch.setattr("uvms_pin.sim.results.Result.save", full)
     with pytest.raises(OutputError, match="No space left on device"):
         runner.run_config(config, out, progress=False)
     assert _files(out) == before

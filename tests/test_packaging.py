@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import data
 from uvms_pin.cli import main
+from uvms_pin.config import shipped as data
 from uvms_pin.errors import ConfigError
 
 from .conftest import CONFIGS, ROOT
@@ -157,7 +157,7 @@ def test_the_wheel_ships_models_and_configs_and_runs_outside_the_checkout(tmp_pa
     assert len(shipped) >= 10
     for rel in shipped:
         assert f"uvms_pin/_data/{rel.as_posix()}" in names
-    assert "uvms_pin/data.py" in names and "uvms_pin/ik/tasks/__init__.py" in names
+    assert "uvms_pin/config/shipped.py" in names and "uvms_pin/ik/tasks/__init__.py" in names
 
     site = tmp_path / "site"
     _pip("install", "--target", str(site), str(wheel), cwd=tmp_path)

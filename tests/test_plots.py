@@ -1,4 +1,4 @@
-"""The figures of Figs 5-9 (uvms_pin.plots): written, contact events where contact_events
+"""The figures of Figs 5-9 (uvms_pin.outputs.plots): written, contact events where contact_events
 puts them, labelled legends outside the data, and a reused figure drawing what a new one
 draws."""
 
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from uvms_pin import plots
-from uvms_pin.metrics import CONTACT_HYSTERESIS, contact_events
-from uvms_pin.results import Result
+from uvms_pin.analysis.metrics import CONTACT_HYSTERESIS, contact_events
+from uvms_pin.outputs import plots
 from uvms_pin.runner import build_simulator
+from uvms_pin.sim.results import Result
 
 from .conftest import CONFIGS
 

@@ -21,10 +21,10 @@ import uvms_pin
 from uvms_pin.control import MotionReference, motion_controllers
 from uvms_pin.errors import ConfigError, PluginError
 from uvms_pin.ik import Kinematics
-from uvms_pin.integrators import integrators
-from uvms_pin.measurement import Measurement
-from uvms_pin.plugin_loader import FILE_MODULE_PREFIX, _forget, load_plugins, plugin_module_name
+from uvms_pin.loading.plugins import FILE_MODULE_PREFIX, _forget, load_plugins, plugin_module_name
+from uvms_pin.physics.integrators import integrators
 from uvms_pin.runner import build_simulator
+from uvms_pin.sim.measurement import Measurement
 
 from .conftest import ROOT
 

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 import uvms_pin
-from uvms_pin import kinematics as kin
 from uvms_pin.control import (
     FORCE_GROUP,
     MOTION_GROUP,
@@ -30,7 +29,8 @@ from uvms_pin.control import (
     register_motion_controller,
 )
 from uvms_pin.errors import ConfigError
-from uvms_pin.sim import Measurement
+from uvms_pin.physics import kinematics as kin
+from uvms_pin.sim.simulator import Measurement
 
 from .bodies import body_config, body_urdf
 
@@ -360,7 +360,7 @@ class EntryPointIkTask(ik_api.Task):
 @pytest.fixture
 def fake_ik_entry_points(fake_entry_points):
     """The fake installed package's entry points, read by the IK-task registry too."""
-    registry = ik_api.tasks.registry._TASKS
+    registry = ik_api.tasks.task_registry._TASKS
     before = dict(registry.classes)
     ik_api.refresh_ik_tasks()
     yield fake_entry_points
@@ -406,7 +406,7 @@ def test_cli_plugins_lists_ik_tasks_with_parameters(capsys):
 
 def test_cli_plugins_lists_the_integrators_with_their_order(capsys):
     from uvms_pin.cli import main
-    from uvms_pin.integrators import integrators
+    from uvms_pin.physics.integrators import integrators
 
     assert main(["plugins"]) == 0
     listed = capsys.readouterr().out.split("integrators (simulation.integrator):")[1]

@@ -1,4 +1,4 @@
-"""The records' layout is one table (uvms_pin.recorder.RUN_CHANNELS): the Run's buffer, its
+"""The records' layout is one table (uvms_pin.sim.recorder.RUN_CHANNELS): the Run's buffer, its
 record call, the memory guard and the runner's disk estimate all read it, so the guard's
 estimate is what a run records."""
 
@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_pin import sim as sim_module
 from uvms_pin.errors import ConfigError
-from uvms_pin.recorder import RUN_CHANNELS, record_bytes, run_channels
 from uvms_pin.runner import REPORT_BYTES, build_simulator, estimate_output_bytes
-from uvms_pin.sim import result_width
+from uvms_pin.sim import simulator as sim_module
+from uvms_pin.sim.recorder import RUN_CHANNELS, record_bytes, run_channels
+from uvms_pin.sim.simulator import result_width
 
 #: the paper's scheme 2 (telemetry, contact planes) and the BlueROV2 push (thruster models)
 CONFIGS = ("paper_scheme2", "bluerov2_alpha5_push")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from uvms_pin.errors import UvmsError
-from uvms_pin.recorder import Channels, TelemetryChannels
+from uvms_pin.sim.recorder import Channels, TelemetryChannels
 
 
 def test_channels_split_back_into_named_arrays():

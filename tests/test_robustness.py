@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import uvms_pin
+from uvms_pin.analysis.metrics import contact_events
 from uvms_pin.config import deep_merge
-from uvms_pin.metrics import contact_events
 from uvms_pin.runner import build_simulator
 
 from .conftest import CONFIGS

@@ -16,7 +16,7 @@ import pytest
 
 import uvms_pin
 from uvms_pin.errors import ModelError
-from uvms_pin.hydrodynamics import collision_shapes, estimate_from_shapes, shapes_extent
+from uvms_pin.model.hydro_estimates import collision_shapes, estimate_from_shapes, shapes_extent
 
 RHO = 1025.0
 BOX = ('<collision><origin xyz="0.3 0 0.1"/>'

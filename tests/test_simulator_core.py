@@ -13,9 +13,9 @@ import pytest
 import uvms_pin
 from uvms_pin.config import SimulationConfig
 from uvms_pin.errors import ConfigError
-from uvms_pin.integrators import Integrator, integrators, register_integrator
+from uvms_pin.physics.integrators import Integrator, integrators, register_integrator
 from uvms_pin.runner import build_simulator
-from uvms_pin.sim import Controller, Simulator
+from uvms_pin.sim.simulator import Controller, Simulator
 
 from .conftest import CONFIGS
 
@@ -97,7 +97,7 @@ def test_a_new_integrator_is_a_class_and_a_name():
         assert result.meta["integrator"] == "test_explicit_euler"
         assert not np.array_equal(result.v[-1], result.v[0])
     finally:
-        from uvms_pin import integrators as module
+        from uvms_pin.physics import integrators as module
 
         module._INTEGRATORS.pop("test_explicit_euler")
 
@@ -262,7 +262,7 @@ def test_an_instability_is_caught_below_the_divergence_speed(monkeypatch):
     """A 1e9 N/m floor at 5 ms (refused up front: its limit is 0.5 ms) run anyway: the
     impact kicks |zeta| from 0.3 to 80 m/s in one step; the run stops there, below the
     100 m/s divergence speed, instead of going on with 600 kN contact forces."""
-    import uvms_pin.sim as sim_module
+    import uvms_pin.sim.simulator as sim_module
     from uvms_pin.errors import SimulationDiverged
 
     cfg = _config("paper_scheme2.yaml")
@@ -279,7 +279,7 @@ def test_an_instability_is_caught_below_the_divergence_speed(monkeypatch):
 @pytest.mark.parametrize("duration", [0.0, 0.005, 0.1])
 def test_a_very_short_controlled_run_is_summarised(duration):
     """Runs shorter than the metrics' windows summarise without error (one record included)."""
-    from uvms_pin.metrics import summarize
+    from uvms_pin.analysis.metrics import summarize
 
     result = build_simulator(CONFIGS / "paper_scheme2.yaml").run(duration=duration)
     summary = summarize(result)

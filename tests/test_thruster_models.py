@@ -1,4 +1,4 @@
-"""The thruster models of uvms_pin.thruster_models against their sources.
+"""The thruster models of uvms_pin.physics.thruster_models against their sources.
 
 - ``t200``: Blue Robotics' "T200 Public Performance Data 10-20V (September 2019)", the
   shipped urdf/thrusters/t200_2019-09.csv, read here independently (csv module, kgf x
@@ -20,9 +20,9 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import thruster_models as tm
 from uvms_pin import validation
-from uvms_pin.sim import Controller
+from uvms_pin.physics import thruster_models as tm
+from uvms_pin.sim.simulator import Controller
 
 from .conftest import CONFIGS, ROOT
 

@@ -15,10 +15,10 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import viz
 from uvms_pin.errors import UvmsError
-from uvms_pin.results import Result
-from uvms_pin.sim import Simulator
+from uvms_pin.outputs import viz
+from uvms_pin.sim.results import Result
+from uvms_pin.sim.simulator import Simulator
 
 from .conftest import CONFIGS, ROOT
 
@@ -107,7 +107,7 @@ def track_arrays(track: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_core_package_imports_no_visualisation() -> None:
-    code = ("import sys, uvms_pin, uvms_pin.sim, uvms_pin.viz; "
+    code = ("import sys, uvms_pin, uvms_pin.sim.simulator, uvms_pin.outputs.viz; "
             "bad = [m for m in ('meshcat', 'IPython', 'zmq') if m in sys.modules]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
@@ -328,7 +328,7 @@ def test_write_is_atomic(run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     def broken_replace(src, dst):
         raise OSError("disk full")
 
-    monkeypatch.setattr("uvms_pin.results.os.replace", broken_replace)
+    monkeypatch.setattr("uvms_pin.sim.results.os.replace", broken_replace)
     with pytest.raises(OSError, match="disk full"):
         viz.write_replay_html(system, result, target)
     with pytest.raises(OSError, match="disk full"):

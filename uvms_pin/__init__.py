@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
+from ._moved import install as _install_moved_paths
 from .errors import (
     ConfigError,
     ModelError,
@@ -30,22 +31,27 @@ from .errors import (
 )
 
 if TYPE_CHECKING:
-    from .config import Config, load_config
-    from .metrics import summarize
-    from .results import Result, load_result
+    from .analysis.metrics import summarize
+    from .config import Config
+    from .loading.config_loader import load_config
+    from .loading.system_loader import load_system
+    from .physics.state import State
     from .runner import run_config, simulate
-    from .state import State
-    from .system import System, load_system
+    from .sim.results import Result, load_result
+    from .sim.system import System
+
+_install_moved_paths()
 
 #: public name -> the module that defines it
-_LAZY = {"Config": "config", "load_config": "config", "summarize": "metrics",
-         "Result": "results", "load_result": "results", "run_config": "runner",
-         "simulate": "runner", "State": "state", "System": "system",
-         "load_system": "system"}
+_LAZY = {"Config": "config", "load_config": "loading.config_loader",
+         "summarize": "analysis.metrics", "Result": "sim.results",
+         "load_result": "sim.results", "run_config": "runner", "simulate": "runner",
+         "State": "physics.state", "System": "sim.system",
+         "load_system": "loading.system_loader"}
 
 
 def __getattr__(name: str):
-    """A public name, or a submodule (``uvms_pin.kinematics``), imported on first use."""
+    """A public name, or a submodule (``uvms_pin.physics.kinematics``), imported on first use."""
     module = _LAZY.get(name)
     if module is not None:
         value = getattr(importlib.import_module(f".{module}", __name__), name)

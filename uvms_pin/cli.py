@@ -32,18 +32,18 @@ def _cmd_check(args: argparse.Namespace) -> int:
 def _load_plugin_options(args: argparse.Namespace) -> None:
     """Import the ``--plugin`` modules and files (relative to the current folder)."""
     if getattr(args, "plugin", None):
-        from .plugin_loader import load_plugins
+        from .loading.plugins import load_plugins
 
         load_plugins(args.plugin, None, "the command line", key="--plugin")
 
 
 def _check_one(config: str) -> None:
     """Build what a run builds, print the system, and judge whether its actuators can
-    hold it (uvms_pin.feasibility); raises FeasibilityError when they cannot."""
+    hold it (uvms_pin.analysis.feasibility); raises FeasibilityError when they cannot."""
+    from .analysis.feasibility import check_feasibility
     from .errors import FeasibilityError
-    from .feasibility import check_feasibility
+    from .loading.system_loader import load_system
     from .runner import build_simulator
-    from .system import load_system
 
     system = load_system(config)
     simulator = build_simulator(system)
@@ -62,7 +62,7 @@ def _check_one(config: str) -> None:
     cfg = simulator.config
     print(f"simulation: {cfg.integrator}, dt {cfg.dt * 1e3:g} ms, control every "
           f"{simulator.control_every} step(s), {round(cfg.duration / cfg.dt)} steps")
-    from .goals import goal_fit_warnings
+    from .config.goal_schema import goal_fit_warnings
 
     for line in goal_fit_warnings(system.config.goals, cfg.duration):
         print(f"warning: {line}")
@@ -109,9 +109,9 @@ def _run_targets(configs: list[str], out: str | None) -> list[tuple[str, object]
 
 def _cmd_run(args: argparse.Namespace) -> int:
     """Run each config; exit 2 on a refusal, 3 when a run finished but missed a goal
-    (``uvms_pin.goals.EXIT_GOALS_FAILED``), else 0."""
-    from .feasibility import check_feasibility
-    from .goals import EXIT_GOALS_FAILED, GoalOutcome
+    (``uvms_pin.analysis.goals.EXIT_GOALS_FAILED``), else 0."""
+    from .analysis.feasibility import check_feasibility
+    from .analysis.goals import EXIT_GOALS_FAILED, GoalOutcome
     from .runner import build_simulator, check_output_folder, run_config
 
     _load_plugin_options(args)
@@ -175,7 +175,7 @@ def _read_summary(path) -> dict | None:
     """summary.json, its keys as today's (an older file's upgraded), or None."""
     import json
 
-    from .metrics import upgrade_summary
+    from .analysis.metrics import upgrade_summary
 
     return upgrade_summary(json.loads(path.read_text())) if path.is_file() else None
 
@@ -258,7 +258,7 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
                 else:
                     line += ", " + item
             print(line)
-    from .integrators import integrators
+    from .physics.integrators import integrators
 
     print("integrators (simulation.integrator):")
     for name, cls in sorted(integrators().items()):
@@ -273,7 +273,7 @@ def _cmd_configs(args: argparse.Namespace) -> int:
     and the first sentence of its description."""
     import shutil
 
-    from .data import configs_dir, shipped_configs
+    from .config.shipped import configs_dir, shipped_configs
 
     folder = configs_dir()
     configs = shipped_configs()
@@ -294,7 +294,7 @@ def _cmd_configs(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from .viz import load_run, view, view_result
+    from .outputs.viz import load_run, view, view_result
 
     if args.live:
         system, result = load_run(args.result, args.config)
@@ -353,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="play it in a live meshcat server instead of writing a file")
     view.set_defaults(func=_cmd_view)
     from .campaign import add_sweep_command
-    from .compose_cli import add_compose_command, add_models_command
+    from .compose.commands import add_compose_command, add_models_command
 
     add_models_command(sub)
     add_compose_command(sub)

@@ -1,10 +1,10 @@
 """A registry of plugin classes for one family, keyed by name, with lazily loaded entry points.
 
 Used by the motion controllers and force schemes (:mod:`uvms_pin.control.base`), the IK
-tasks (:mod:`uvms_pin.ik.tasks.registry`) and the integrators (:mod:`uvms_pin.integrators`,
-no entry points and no parameters).  A plugin class with parameters has a frozen dataclass
-``Params``; :meth:`PluginRegistry.make` validates a parameter mapping into it with
-:func:`uvms_pin.config.from_dict` and builds the plugin.
+tasks (:mod:`uvms_pin.ik.tasks.task_registry`) and the integrators
+(:mod:`uvms_pin.physics.integrators`, no entry points and no parameters).  A plugin class
+with parameters has a frozen dataclass ``Params``; :meth:`PluginRegistry.make` validates
+a parameter mapping into it with :func:`uvms_pin.config.from_dict` and builds the plugin.
 """
 
 from __future__ import annotations
@@ -14,13 +14,10 @@ import importlib
 import warnings
 from collections.abc import Callable, Mapping
 from importlib import metadata
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from .config import from_dict
 from .errors import ConfigError, UvmsError, close_matches
-
-if TYPE_CHECKING:
-    from .system import System
 
 
 class PluginRegistry:
@@ -41,7 +38,7 @@ class PluginRegistry:
 
     def __init__(self, kind: str, group: str | None, base: type, builtin: tuple[str, ...], *,
                  name_attr: str = "name", name_key: str = "name",
-                 build: Callable[[type, System, Any], Any] | None = None,
+                 build: Callable[[type, Any, Any], Any] | None = None,
                  params: bool = True) -> None:
         self.kind = kind                 # "motion controller" / "force scheme" / "IK task"
         self.group = group
@@ -124,7 +121,7 @@ class PluginRegistry:
         raise ConfigError(f"{source}: {where}unknown {self.kind} '{name}'. Known: "
                           f"{sorted(classes)}.{close_matches(str(name), classes)}")
 
-    def make(self, system: System, name: str, params: Mapping | None, source: str,
+    def make(self, system: Any, name: str, params: Mapping | None, source: str,
              prefix: str) -> Any:
         # the name sits beside the parameters: "<x>.params" -> "<x>.<name_key>"
         key = (prefix[:-len(".params")] + "." + self.name_key if prefix.endswith(".params")

@@ -33,10 +33,11 @@ from pathlib import Path
 
 from .config import Config
 from .errors import ConfigError, OutputError, StateError
-from .results import Result
-from .sim import Simulator, result_width
-from .state import State
-from .system import System, load_system
+from .loading.system_loader import load_system
+from .physics.state import State
+from .sim.results import Result
+from .sim.simulator import Simulator, result_width
+from .sim.system import System
 
 #: suffix of the staging folder (``.<name>`` + it), beside the target
 STAGING_SUFFIX = ".uvms-staging"
@@ -68,14 +69,14 @@ def run_config(config: str | Path | Mapping | Config | Simulator, out_dir: str |
 
     Raises:
         FeasibilityError: (``check``) the actuators cannot hold the system
-            (uvms_pin.feasibility); raised before simulating.
+            (uvms_pin.analysis.feasibility); raised before simulating.
         OutputError: ``out_dir`` is a file, read-only, holds files a run does not write,
             or the disk has too little free space; raised before simulating.
     """
     out_dir = Path(out_dir).resolve()   # the real folder (not a symlink to it), absolute
     simulator = config if isinstance(config, Simulator) else build_simulator(config)
     if check:
-        from .feasibility import check_feasibility
+        from .analysis.feasibility import check_feasibility
 
         check_feasibility(simulator.system)
     check_output_folder(out_dir)
@@ -121,7 +122,7 @@ def _writing(out_dir: Path, write):
 def write_reports(simulator: Simulator, result, folder: Path) -> list[str]:
     """Figures, summary (with the goals judged) and replay, for every run (an open-loop
     run's figures show what applies: no reference, no desired force)."""
-    from .report import write_case_study_outputs
+    from .outputs.run_report import write_case_study_outputs
 
     return write_case_study_outputs(simulator.system, result, folder)
 
@@ -209,7 +210,7 @@ def check_output_folder(out_dir: Path) -> None:
 
 def estimate_output_bytes(simulator: Simulator) -> float:
     """An upper bound of the run's outputs on disk [bytes]: records x 8 bytes x the
-    recorded channels (:data:`uvms_pin.recorder.RUN_CHANNELS`) and the arrays derived from
+    recorded channels (:data:`uvms_pin.sim.recorder.RUN_CHANNELS`) and the arrays derived from
     them, doubled as an allowance for the controller's telemetry (unknown before the first
     record), uncompressed; plus figures and replay."""
     cfg, system = simulator.config, simulator.system
@@ -411,7 +412,7 @@ def simulate(system: System, controller=None, *, initial_state: State | None = N
     """Run ``system`` with ``controller`` (None: the config's control loop or open loop).
 
     ``initial_state`` (default the config's), ``duration`` [s] (default the config's
-    ``simulation.duration``) and ``progress`` go to :meth:`uvms_pin.sim.Simulator.run`.
+    ``simulation.duration``) and ``progress`` go to :meth:`uvms_pin.sim.simulator.Simulator.run`.
     See :func:`uvms_pin.runner.build_simulator`.
 
     Raises:

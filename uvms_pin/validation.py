@@ -66,8 +66,8 @@ BENZON = "von Benzon et al. (2022)"
 
 
 def _bluerov2_raw() -> dict:
-    from .config import load_config
-    from .data import configs_dir
+    from .config.shipped import configs_dir
+    from .loading.config_loader import load_config
 
     return copy.deepcopy(dict(load_config(configs_dir() / "bluerov2_heavy.yaml").raw))
 
@@ -75,9 +75,9 @@ def _bluerov2_raw() -> dict:
 def _load(raw: dict):
     import warnings
 
-    from .config import load_config
-    from .data import configs_dir
-    from .system import load_system
+    from .config.shipped import configs_dir
+    from .loading.config_loader import load_config
+    from .loading.system_loader import load_system
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -96,7 +96,7 @@ class _AxisPush:
         self.z_ref = float(state.q_pin[2])
 
     def __call__(self, m) -> np.ndarray:
-        from . import kinematics as kin
+        from .physics import kinematics as kin
 
         eta = kin.pin_q_to_paper(m.q_pin)[0]
         u, v, w, p, q, r = m.v[:6]
@@ -110,10 +110,10 @@ class _AxisPush:
 def bluerov2_checks() -> list[Check]:
     """Table 4's maximum speeds with the paper's own thruster model (benzon2022 on all
     eight, pushed on one axis at 99.9 % of capacity), and the roll period of Table A1."""
-    from . import thruster_models as tm
-    from .measurement import Controller
+    from .physics import thruster_models as tm
     from .runner import simulate
-    from .sim import Simulator
+    from .sim.measurement import Controller
+    from .sim.simulator import Simulator
 
     class Push(_AxisPush, Controller):
         """:class:`_AxisPush` as a Simulator controller."""
@@ -161,7 +161,7 @@ def bluerov2_checks() -> list[Check]:
 
 def t200_checks() -> list[Check]:
     """The table's limits at 12, 16 and 20 V against the model's, and the inverse."""
-    from . import thruster_models as tm
+    from .physics import thruster_models as tm
 
     table = tm.t200_table()
     out = []
@@ -190,8 +190,9 @@ REACH_LINKS = ("m3_inline_link", "m2_1_1_link", "m2_joint_link", "m2_1_2_link", 
 
 def alpha5_checks() -> list[Check]:
     """The Alpha 5's mass in air and displaced volume in the shipped hover config."""
-    from .data import configs_dir
-    from .system import link_masses, load_system
+    from .config.shipped import configs_dir
+    from .loading.system_loader import load_system
+    from .sim.system import link_masses
 
     system = load_system(configs_dir() / "bluerov2_alpha5_hover.yaml")
     masses = link_masses(system.uvms)
@@ -232,8 +233,8 @@ def free_surface_checks() -> list[Check]:
     """A 1 x 1 x 0.5 m box of mass 0.6 rho V floats with its bottom 0.3 m deep
     (Archimedes, with the bounding-box fraction of docs/physics.md)."""
     from .config import SimulationConfig
-    from .sim import Simulator
-    from .system import load_system
+    from .loading.system_loader import load_system
+    from .sim.simulator import Simulator
 
     rho, volume, fraction = 1025.0, 0.25, 0.6
     with tempfile.TemporaryDirectory() as folder:
@@ -274,7 +275,7 @@ def fossen_checks() -> list[Check]:
 
 def case_study_checks() -> list[Check]:
     """The paper's two runs: the force reached, the wall's force gone, the roll range."""
-    from .data import configs_dir
+    from .config.shipped import configs_dir
     from .runner import build_simulator
 
     out = []
@@ -342,7 +343,7 @@ def main(argv: list[str] | None = None) -> int:
                   "uvms_pin.validation", file=sys.stderr)
             return 1
     else:
-        from .results import write_atomic_text
+        from .sim.results import write_atomic_text
 
         write_atomic_text(path, text)
         print(f"wrote {path}")

@@ -9,8 +9,8 @@ import numpy as np
 import uvms_pin
 from uvms_pin.config import SimulationConfig
 from uvms_pin.errors import ConfigError, ModelError, StateError
-from uvms_pin.sim import Simulator
-from uvms_pin.state import State
+from uvms_pin.physics.state import State
+from uvms_pin.sim.simulator import Simulator
 
 from ..conftest import CONFIGS
 from .rows import ApiRow
@@ -158,5 +158,5 @@ ROWS: list[ApiRow] = [
            "missing.yaml"),
     ApiRow("controller_not_a_controller",
            lambda tmp: Simulator(_system(), lambda m: np.zeros(NV)), TypeError,
-           "is not a uvms_pin.sim.Controller"),
+           "is not a uvms_pin.sim.measurement.Controller"),
 ]

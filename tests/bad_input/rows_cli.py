@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 import uvms_pin
-from uvms_pin.results import Result
+from uvms_pin.sim.results import Result
 
 from ..conftest import CONFIGS
 from .rows import CliRow

@@ -15,8 +15,8 @@ import numpy as np
 
 import uvms_pin
 from uvms_pin.errors import ConfigError, SimulationDiverged, StateError, UvmsError
-from uvms_pin.results import Result
-from uvms_pin.sim import Controller
+from uvms_pin.sim.results import Result
+from uvms_pin.sim.simulator import Controller
 
 from ..conftest import CONFIGS
 from .rows import ApiRow, CliRow, ConfigRow

@@ -28,7 +28,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     """Simulate one run and summarise it: ``{"run", "status", "error", "metrics",
     "warnings", "wall_time_s"}``.  Top level, so that spawned processes and Dask workers
     can unpickle it; it never raises an ``Exception`` (a failure is in the record)."""
-    from ..metrics import summarize
+    from ..analysis.metrics import summarize
     from ..runner import build_simulator
 
     t0 = time.perf_counter()

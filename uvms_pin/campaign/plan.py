@@ -166,7 +166,7 @@ def config_hash(config: Mapping) -> str:
 def _model_nominal(spec: CampaignSpec, raw: dict, p: ParameterSpec,
                    segments: Sequence[Segment], where: str) -> np.ndarray:
     """``nominal: model``: the value the loaded model uses for a hydrodynamic field."""
-    from ..system import load_system
+    from ..loading.system_loader import load_system
 
     if (len(segments) != 5 or tuple(segments[:3]) != ("system", "hydrodynamics", "links")
             or segments[4] not in _HYDRO_FIELDS):
@@ -349,7 +349,7 @@ def make_plan(spec: CampaignSpec, dry_run: bool = True) -> Plan:
 def _dry_run(spec: CampaignSpec, config: dict, criteria: list[Criterion]) -> list[str]:
     """Build the representative run's simulator (the config schema checks every key) and
     simulate 0.6 s to learn the metric names; check the criteria against them."""
-    from ..metrics import summarize
+    from ..analysis.metrics import summarize
     from ..runner import build_simulator
     from .table import flatten_metrics
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results import write_atomic_text
+from ..sim.results import write_atomic_text
 from .plan import Plan, PlotColumn
 
 #: metrics reported besides those of the criteria (when the runs have them)

@@ -21,7 +21,7 @@ from typing import Any
 
 from .. import __version__
 from ..errors import OutputError, UvmsError
-from ..results import write_atomic_text
+from ..sim.results import write_atomic_text
 from .executors import make_executor
 from .plan import Plan, make_plan
 from .report import HISTOGRAM_PNG, SCATTER_PNG, write_report

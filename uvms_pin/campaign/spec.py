@@ -2,7 +2,7 @@
 
 A campaign names a base config, the parameters to vary (a dotted path into the config
 and a distribution each), the number of samples and a seed, and success criteria on the
-metrics of :func:`uvms_pin.metrics.summarize`.  See ``docs/campaigns.md``.
+metrics of :func:`uvms_pin.analysis.metrics.summarize`.  See ``docs/campaigns.md``.
 """
 
 from __future__ import annotations
@@ -20,8 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..config import from_dict, load_config, read_yaml
+from ..config import from_dict, read_yaml
 from ..errors import ConfigError, close_matches
+from ..loading.config_loader import load_config
 
 #: every distribution a parameter may have
 Distribution = typing.Literal["uniform", "log_uniform", "normal", "relative_uniform",
@@ -115,10 +116,11 @@ class CampaignSpec:
 
     @property
     def base_path(self) -> Path:
-        """The base config file, resolved as ``extends:`` is (uvms_pin.data.resolve_config: a
-        file relative to the campaign's folder, else a shipped config's name); where neither
-        is found, the path it would be (the error is :func:`base_raw`'s)."""
-        from ..data import resolve_config
+        """The base config file, resolved as ``extends:`` is
+        (uvms_pin.config.shipped.resolve_config: a file relative to the campaign's
+        folder, else a shipped config's name); where neither is found, the path it would be
+        (the error is :func:`base_raw`'s)."""
+        from ..config.shipped import resolve_config
 
         try:
             return resolve_config(self.base, self.base_dir, note=False).resolve()
@@ -336,7 +338,7 @@ def _current_metric(metric: str, threshold: float, where: str) -> tuple[str, flo
     ``steady_vehicle_speed`` in m/s) as today's, with its threshold converted; warns."""
     import warnings
 
-    from ..metrics import LEGACY_SUMMARY_KEYS
+    from ..analysis.metrics import LEGACY_SUMMARY_KEYS
 
     segments = metric.split(".")
     for i, segment in enumerate(segments):
@@ -458,7 +460,7 @@ def load_campaign(path: str | Path | Mapping) -> CampaignSpec:
     """Read a campaign file (or a mapping, with ``base`` relative to the working folder).
 
     A file that exists, else the bare name of a shipped campaign (``scheme2_robustness``:
-    ``configs/campaigns/``), as configs resolve (uvms_pin.data.resolve_config).
+    ``configs/campaigns/``), as configs resolve (uvms_pin.config.shipped.resolve_config).
 
     Raises:
         ConfigError: no such file and no shipped campaign of that name (the shipped ones
@@ -466,7 +468,7 @@ def load_campaign(path: str | Path | Mapping) -> CampaignSpec:
     """
     if isinstance(path, Mapping):
         return campaign_from_dict(path, "<dict>", Path.cwd())
-    from ..data import campaigns_dir, resolve_config
+    from ..config.shipped import campaigns_dir, resolve_config
 
     path = resolve_config(path, shipped=campaigns_dir(), what="campaign")
     return campaign_from_dict(read_yaml(path), str(path), path.resolve().parent)
@@ -481,7 +483,7 @@ def criteria_of(spec: CampaignSpec) -> list[Criterion]:
 def base_raw(spec: CampaignSpec) -> dict:
     """The base config's merged mapping (``extends`` applied) with absolute URDF paths, so
     that it loads from a dict anywhere; the overrides are *not* applied."""
-    from ..data import resolve_config
+    from ..config.shipped import resolve_config
 
     try:
         cfg = load_config(resolve_config(spec.base, spec.base_dir))

@@ -14,7 +14,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from ..results import atomic_path, write_atomic_text
+from ..sim.results import atomic_path, write_atomic_text
 
 #: metrics left out of the table: they measure the machine, not the run
 TIMING_METRICS = ("real_time_factor",)

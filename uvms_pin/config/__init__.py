@@ -3,8 +3,11 @@
 * :mod:`.schema`: the dataclasses, one per section, and :func:`config_label`;
 * :mod:`.convert`: a mapping into the schema, every key checked (:func:`from_dict`);
 * :mod:`.files`: YAML files, paths relative to the file that names them, ``extends:``;
-* :mod:`.checks`: value checks that need no model (signs, units, NED habits, goals);
-* :mod:`.load`: :func:`load_config`, all of the above in order.
+* :mod:`.goal_schema`: the ``goals:`` section and its checks;
+* :mod:`.shipped`: where the shipped configs and URDFs are.
+
+This package only describes a run; :func:`uvms_pin.loading.config_loader.load_config`
+reads a file into it, loads its plugins and checks its values.
 
 Unknown keys, missing keys and wrong types raise :class:`~uvms_pin.errors.ConfigError`
 with the file, the key path and close matches.
@@ -12,7 +15,6 @@ with the file, the key path and close matches.
 
 from __future__ import annotations
 
-from .checks import check_config
 from .convert import from_dict, plain_values
 from .files import (
     MERGED_BY_NAME,
@@ -23,7 +25,6 @@ from .files import (
     read_yaml,
     resolve_path,
 )
-from .load import load_config
 from .schema import (
     ActuatorsConfig,
     BallastConfig,
@@ -58,7 +59,14 @@ __all__ = [
     "GaussMarkovConfig", "HydroTermsConfig", "HydrodynamicsConfig", "IkConfig",
     "IkLevelConfig", "InitialStateConfig", "LinkHydroConfig", "MissionConfig",
     "OpenLoopConfig", "PartConfig", "PlaneConfig", "PluginConfig", "SensorsConfig",
-    "SimulationConfig", "StateSensorConfig", "SystemConfig", "ThrusterConfig", "check_config",
-    "config_label", "deep_merge", "from_dict", "is_model_name", "load_config", "plain_values",
+    "SimulationConfig", "StateSensorConfig", "SystemConfig", "ThrusterConfig",
+    "config_label", "deep_merge", "from_dict", "is_model_name", "plain_values",
     "read_yaml", "resolve_path",
 ]
+
+
+def __getattr__(name: str):
+    """``load_config`` and ``check_config`` from their new home, with a DeprecationWarning."""
+    from .._moved import moved_name
+
+    return moved_name("config", name)

@@ -48,8 +48,8 @@ def is_model_name(value: object) -> bool:
 def resolve_path(value: str, base_dir: Path | None) -> str:
     """Resolve a relative file path in a config against the config's folder.
 
-    ``package://`` URIs are left for :mod:`uvms_pin.model` to resolve, bare model names for
-    :func:`_named_models`.
+    ``package://`` URIs are left for :mod:`uvms_pin.model.uvms_model` to resolve, bare model
+    names for :func:`_named_models`.
     """
     if value.startswith("package://") or base_dir is None or is_model_name(value):
         return value
@@ -181,9 +181,10 @@ def _read_with_extends(path: Path, chain: tuple[Path, ...]) -> dict:
     if not isinstance(parent, str) or not parent.strip():
         raise ConfigError(f"{path}: key 'extends' must be a file path (relative to "
                           f"{path.parent}), got {parent!r}.")
-    from ..data import resolve_config
+    from .shipped import resolve_config
 
-    # one resolution order (uvms_pin.data): a file relative to this one, then a shipped name
+    # one resolution order (uvms_pin.config.shipped): a file relative to this one, then a
+    # shipped name
     try:
         parent_path = resolve_config(parent, path.resolve().parent, ignore=path).resolve()
     except ConfigError as exc:

@@ -13,7 +13,7 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from ..goals import GoalsConfig
+from .goal_schema import GoalsConfig
 
 _EMPTY: Mapping = types.MappingProxyType({})
 #: metadata of a field the loader sets, which a file may not (not listed as a known key)
@@ -22,7 +22,8 @@ _LOADER_FIELD: Mapping = types.MappingProxyType({"set_by_loader": True})
 
 @dataclass(frozen=True)
 class PartConfig:
-    """A URDF part: the vehicle, or an arm mounted on it (see :class:`uvms_pin.model.PartSpec`)."""
+    """A URDF part: the vehicle, or an arm mounted on it
+    (see :class:`uvms_pin.model.uvms_model.PartSpec`)."""
 
     urdf: str                                    # path (relative to the config) or package://
     convention: typing.Literal["ned", "ros"] = "ned"  # ros: x fwd, y left, z up -> R_x(pi)
@@ -76,7 +77,7 @@ class HydroTermsConfig:
 
 @dataclass(frozen=True)
 class HydrodynamicsConfig:
-    """Per-body hydrodynamics (see :mod:`uvms_pin.hydrodynamics`)."""
+    """Per-body hydrodynamics (see :mod:`uvms_pin.physics.hydrodynamics`)."""
 
     fluid_density: float = 1025.0                # [kg/m^3], sea water
     estimate_missing: bool = True                # estimate unlisted links from their shapes
@@ -131,7 +132,7 @@ class ThrusterConfig:
     max_thrust: float = 500.0                    # [N] along +direction (forward)
     time_constant: float = 0.0                   # [s] first-order lag; 0 = none
     max_reverse_thrust: float | None = None      # [N] along -direction; None -> max_thrust
-    # how command becomes thrust (uvms_pin.thruster_models): ideal (thrust as allocated,
+    # how command becomes thrust (uvms_pin.physics.thruster_models): ideal (thrust as allocated,
     # first-order lag), t200 (Blue Robotics' published table at `voltage`, commanded in PWM
     # or normalised; the limits are the table's, capped by max_thrust / max_reverse_thrust),
     # benzon2022 (von Benzon et al. 2022, Eq. 18-19: polynomial, third-order dynamics)
@@ -187,7 +188,7 @@ class SensorsConfig:
 
 @dataclass(frozen=True)
 class BallastConfig:
-    """A trim weight fixed to a link (see :func:`uvms_pin.model.ballast_link`): a solid
+    """A trim weight fixed to a link (see :func:`uvms_pin.model.uvms_model.ballast_link`): a solid
     sphere of ``mass`` and ``volume`` centred at ``xyz``; its weight acts there, and its
     buoyancy rho V g too (estimated from the sphere, whatever ``estimate_missing`` says)."""
 
@@ -233,7 +234,7 @@ class SimulationConfig:
     # keeps the end-effector within 0.05 mm of RK4 at 0.1 ms over 10 s of the released UVMS,
     # and within 0.2 mm of RK4 at 0.5 ms in the scheme-2 run (benchmarks/bench_physics.py)
     dt: float = 5.0e-3
-    # a name registered in uvms_pin.integrators: semi_implicit_euler, verlet, rk2, rk4
+    # a name registered in uvms_pin.physics.integrators: semi_implicit_euler, verlet, rk2, rk4
     integrator: str = "verlet"
     control_rate_hz: float = 200.0               # controllers run with zero-order hold
     record_rate_hz: float = 200.0                # samples in the Result
@@ -315,7 +316,7 @@ class Config:
     # modules or .py files (relative to the file that lists them) imported before the
     # plugin names are read; a base's (extends:) come first (docs/plugins.md)
     plugins: tuple[str, ...] = ()
-    goals: GoalsConfig = dataclasses.field(default_factory=GoalsConfig)  # uvms_pin.goals
+    goals: GoalsConfig = dataclasses.field(default_factory=GoalsConfig)  # uvms_pin.analysis.goals
     #: folder against which relative paths were resolved (set by the loader, not a key)
     base_dir: str | None = dataclasses.field(default=None, compare=False,
                                              metadata=_LOADER_FIELD)

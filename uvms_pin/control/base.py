@@ -24,7 +24,7 @@ plugin from a name and a parameter mapping; an unknown name or parameter raises
 :class:`~uvms_pin.errors.ConfigError` listing the known ones.
 
 Without a package, a config's ``plugins:`` list (or ``--plugin``) imports a module or a
-``.py`` file whose decorators register its classes (:mod:`uvms_pin.plugin_loader`).
+``.py`` file whose decorators register its classes (:mod:`uvms_pin.loading.plugins`).
 docs/plugins.md is the guide: the contracts, loading, and a worked example per family.
 """
 
@@ -42,9 +42,9 @@ from ..errors import ConfigError
 from ..registry import PluginRegistry
 
 if TYPE_CHECKING:
-    from ..measurement import Measurement
-    from ..state import State
-    from ..system import System
+    from ..physics.state import State
+    from ..sim.measurement import Measurement
+    from ..sim.system import System
 
 MOTION_GROUP = "uvms_pin.motion_controllers"
 FORCE_GROUP = "uvms_pin.force_schemes"

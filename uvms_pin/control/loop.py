@@ -22,8 +22,8 @@ import pinocchio as pin
 from .. import ik as ik_module
 from ..config import ControlConfig, config_label
 from ..errors import ConfigError
-from ..measurement import Controller
-from ..state import State
+from ..physics.state import State
+from ..sim.measurement import Controller
 from .base import (
     ForceOutput,
     ForceScheme,

@@ -18,7 +18,7 @@ from .stack import paper_weights
 
 if TYPE_CHECKING:
     from ..config import IkConfig
-    from ..system import System
+    from ..sim.system import System
     from .tasks import Task
 
 #: the config's name of the closed form

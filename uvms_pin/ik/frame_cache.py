@@ -13,12 +13,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .. import kinematics as kin_mod
 from ..errors import ConfigError, ModelError, SingularityError, StateError, close_matches
+from ..physics import kinematics as kin_mod
 
 if TYPE_CHECKING:
-    from ..state import State
-    from ..system import System
+    from ..physics.state import State
+    from ..sim.system import System
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 

@@ -19,7 +19,7 @@ from .status import SolvePath
 if TYPE_CHECKING:
     import numpy as np
 
-    from ..state import State
+    from ..physics.state import State
     from .result import IkResult
     from .stack import TaskStack
 

@@ -28,8 +28,8 @@ from .tasks import (
 from .tasks.task import positive_vector
 
 if TYPE_CHECKING:
-    from ..state import State
-    from ..system import System
+    from ..physics.state import State
+    from ..sim.system import System
 
 
 def paper_weights(system: System) -> np.ndarray:

@@ -70,7 +70,7 @@ class JointPD(MotionController):
         self.K_d = np.array([self.params.k_d[0]] * 6 + [self.params.k_d[1]] * n)
 
     def compute(self, measurement, reference, dt) -> np.ndarray:
-        from uvms_pin.state import State
+        from uvms_pin.physics.state import State
 
         error = pin.difference(self.system.model, measurement.q_pin, reference.q_pin_r)
         state = State(measurement.q_pin, measurement.v, measurement.t)

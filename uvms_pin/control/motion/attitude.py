@@ -22,7 +22,7 @@ class AttitudeError:
 
     eps~ is the vector part of the unit quaternion of Rt (Q^-1 * Q_d, body frame) with
     its scalar part eta~ >= 0 (shortest rotation), as
-    :func:`uvms_pin.kinematics.quaternion_attitude_error`:
+    :func:`uvms_pin.physics.kinematics.quaternion_attitude_error`:
     eta~ = sqrt(1 + tr Rt) / 2, eps~ = vee(Rt - Rt^T) / (4 eta~); beyond ~150 deg
     (eta~ < 0.25) Pinocchio's robust quaternion extraction is used instead.
 

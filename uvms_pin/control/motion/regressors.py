@@ -11,7 +11,7 @@ import numpy as np
 from .gains import group_columns
 
 if TYPE_CHECKING:
-    from ...system import System
+    from ...sim.system import System
 
 
 

@@ -9,12 +9,12 @@ import numpy as np
 import pinocchio as pin
 
 from ...errors import ConfigError
-from ...hydrodynamics import cross_rows
-from ...pinocchio_views import Stacked
+from ...physics.hydrodynamics import cross_rows
+from ...physics.pinocchio_views import Stacked
 from .gains import group_columns
 
 if TYPE_CHECKING:
-    from ...system import System
+    from ...sim.system import System
 
 
 

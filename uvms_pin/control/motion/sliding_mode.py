@@ -9,15 +9,15 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import pinocchio as pin
 
-from ...kinematics import quaternion_to_rotation
+from ...physics.kinematics import quaternion_to_rotation
 from ..base import MotionController, MotionReference, register_motion_controller
 from .attitude import AttitudeError
 from .gains import _fail, per_dof, perturbation_factors
 from .restoring import RestoringModel, _check_tree
 
 if TYPE_CHECKING:
-    from ...measurement import Measurement
-    from ...system import System
+    from ...sim.measurement import Measurement
+    from ...sim.system import System
 
 
 
@@ -129,7 +129,7 @@ class ModelBasedSlidingModeController(SlidingModeController):
 
     with zeta_ref = zeta_r + y and y = Lambda [R_I^B eta1~; eps~; q~] (eq. 18), so that
     eq. 19 as printed (M_hat y_dot + (C_hat + D_hat) y) is the case zeta_r = 0.  The
-    estimates scale the true model, evaluated through :class:`~uvms_pin.dynamics.Dynamics`
+    estimates scale the true model, evaluated through :class:`~uvms_pin.physics.dynamics.Dynamics`
     at the measured configuration: M_hat = ``inertia_scale`` M(q) (added mass included),
     (C_hat + D_hat) zeta_ref = ``coriolis_damping_scale`` (C + D)(q, zeta_ref) zeta_ref
     (rigid and hydrodynamic Coriolis and damping evaluated at zeta_ref; no current, which

@@ -9,17 +9,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...measurement import Controller
+from ...sim.measurement import Controller
 from ..base import MotionController, MotionReference
 
 if TYPE_CHECKING:
-    from ...measurement import Measurement
-    from ...state import State
+    from ...physics.state import State
+    from ...sim.measurement import Measurement
 
 
 
 class ReferenceTracker(Controller):
-    """Runs a :class:`MotionController` alone in the :class:`~uvms_pin.sim.Simulator`:
+    """Runs a :class:`MotionController` alone in the :class:`~uvms_pin.sim.simulator.Simulator`:
     tau = tau^M for a fixed reference, or one given as a function of time.
 
     Args:

@@ -12,8 +12,8 @@ import numpy as np
 import pinocchio as pin
 
 from ...errors import close_matches
-from ...hydrodynamics import cross_rows
-from ...pinocchio_views import Stacked
+from ...physics.hydrodynamics import cross_rows
+from ...physics.pinocchio_views import Stacked
 from ..base import MotionController, MotionReference, register_motion_controller
 from .attitude import AttitudeError
 from .gains import _check_gain, _fail, per_body, perturbation_factors, skew_rows
@@ -36,9 +36,9 @@ from .restoring import (
 )
 
 if TYPE_CHECKING:
-    from ...measurement import Measurement
-    from ...state import State
-    from ...system import System
+    from ...physics.state import State
+    from ...sim.measurement import Measurement
+    from ...sim.system import System
 
 
 

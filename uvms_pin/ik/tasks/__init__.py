@@ -22,8 +22,8 @@ from .orientation_task import (
     VehicleYawTask,
 )
 from .position_task import EndEffectorPositionTask, FramePositionTask, VehiclePositionTask
-from .registry import IK_TASK_GROUP, ik_tasks, make_task, refresh_ik_tasks, register_task
 from .task import INF, ONE_DEG, TEN_DEG, RangeTask, Task, params_keywords
+from .task_registry import IK_TASK_GROUP, ik_tasks, make_task, refresh_ik_tasks, register_task
 
 __all__ = [
     "IK_TASK_GROUP",

@@ -16,11 +16,11 @@ import numpy as np
 
 from ...errors import ConfigError
 from ..frame_cache import Kinematics
-from .registry import register_task
 from .task import INF, PerAxis, RangeTask, Task, finite_vector, params_keywords, positive_vector
+from .task_registry import register_task
 
 if TYPE_CHECKING:
-    from ...system import System
+    from ...sim.system import System
 
 
 def _unit_row(J: np.ndarray | None, kin: Kinematics, joint: str | int) -> np.ndarray:

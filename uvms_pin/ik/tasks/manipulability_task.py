@@ -13,8 +13,8 @@ import pinocchio as pin
 
 from ...errors import ConfigError
 from ..frame_cache import Kinematics
-from .registry import register_task
 from .task import RangeTask
+from .task_registry import register_task
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 

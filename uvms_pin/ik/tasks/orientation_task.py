@@ -9,10 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ... import kinematics as kin_mod
 from ...errors import ConfigError
+from ...physics import kinematics as kin_mod
 from ..frame_cache import Kinematics
-from .registry import register_task
 from .task import (
     TEN_DEG,
     Axes,
@@ -25,6 +24,7 @@ from .task import (
     finite_vector,
     wrap_angle,
 )
+from .task_registry import register_task
 
 
 @register_task("frame_orientation")

@@ -10,8 +10,8 @@ import numpy as np
 
 from ...errors import ConfigError
 from ..frame_cache import Kinematics
-from .registry import register_task
 from .task import Axes, Matrix3, PerAxis, Task, Vec3, finite_vector
+from .task_registry import register_task
 
 
 @register_task("frame_position")

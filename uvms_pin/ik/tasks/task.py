@@ -40,8 +40,8 @@ from ..frame_cache import Kinematics
 from ..status import TaskKind
 
 if TYPE_CHECKING:
-    from ...state import State
-    from ...system import System
+    from ...physics.state import State
+    from ...sim.system import System
 
 #: DAQP's and this package's stand-in for an infinite bound.
 INF = 1.0e30

@@ -1,0 +1,238 @@
+"""Per-body hydrodynamics after Fossen (Handbook of Marine Craft Hydrodynamics, 2011).
+
+Each rigid body b (the vehicle and every link) moving in water with relative velocity
+nu_r = nu - nu_c (nu_c: current, linear only) receives, in its link frame,
+
+    w_b = - M_A nu_r_dot - C_A(nu_r) nu_r - D_l nu_r - D_q |nu_r| nu_r + w_buoyancy
+
+with (Fossen 2011, eq. 6.43, 6.59, 4.6):
+
+* ``added_mass``: M_A (6x6, symmetric, positive semidefinite) at the link origin, link
+  axes.  M_A = -[X_udot ...] in Fossen's notation.  Its acceleration part is folded into
+  the system's mass matrix (sum_b J_b^T M_A J_b); it is never fed back from the last
+  step's acceleration.
+* ``added_mass_coriolis``: C_A(nu_r) nu_r = nu_r x* (M_A nu_r), the spatial cross product
+  (Fossen 2011, Thm 3.2, eq. 6.43): [w x p_1; w x p_2 + v x p_1] with p = M_A nu_r.
+* ``linear_damping``: D_l nu_r with D_l positive semidefinite.  **Sign convention**: our
+  coefficients are positive, D_l = -diag(X_u, Y_v, Z_w, K_p, M_q, N_r); Fossen (and UUV
+  Simulator's ``fossen`` block) write X_u < 0.  A ``fossen`` block is read as Fossen writes it.
+* ``quadratic_damping``: diag(d_q) |nu_r| nu_r, d_q >= 0, d_q = -[X_|u|u ...].
+* ``buoyancy``: rho V g upwards (-z in NED) at the centre of buoyancy (Fossen eq. 4.6).
+  Weight acts at the centre of gravity through Pinocchio's gravity (``weight`` term).
+* ``current``: nu_c = [R_b^T v_c; 0] for an inertial current v_c.  With a current that is
+  constant over a step, nu_r_dot = nu_dot + [omega x R^T v_c; 0]: that term enters the
+  bias forces, not the mass matrix.
+
+When a link's parameters are not given they are estimated from its collision shapes with
+the formulas of :func:`estimate_from_shapes` (documented there).
+
+**Free surface** (``system.hydrodynamics.free_surface``, off by default): the sea surface
+is the plane z = 0 (NED, depth z > 0).  Each body's buoyancy, added mass and damping are
+multiplied by its submerged fraction f_b, from the axis-aligned bounding box of its
+collision shapes (see :class:`FreeSurface` and docs/physics.md, "Free surface").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.hydro_params import BodyHydro, HydroTerms
+
+# ----------------------------------------------------------------------------- estimation
+
+
+# ----------------------------------------------------------------------------- config input
+
+
+# ----------------------------------------------------------------------------- plausibility
+
+
+# ----------------------------------------------------------------------------- runtime
+
+
+@dataclass
+class HydroModel:
+    """Stacked parameters of all hydrodynamic bodies (immutable during a run).
+
+    Attributes:
+        bodies: per-body parameters, in order.
+        frame_ids: Pinocchio frame id of each body's link, shape (nb,).
+        rho, g: fluid density [kg/m^3] and gravity [m/s^2].
+        terms: which terms are on (a mapping {name: on} is read into one).
+    """
+
+    bodies: list[BodyHydro]
+    frame_ids: np.ndarray
+    rho: float
+    g: float
+    terms: HydroTerms = field(default_factory=HydroTerms)
+    free_surface: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.terms, HydroTerms):
+            self.terms = HydroTerms.from_mapping(self.terms, "HydroModel.terms")
+        nb = len(self.bodies)
+        self.nb = nb
+        # bounding boxes for the free surface; no shape: the sphere of equal volume at r_b
+        self.extent_centre = np.zeros((nb, 3))
+        self.half_extent = np.zeros((nb, 3))
+        for i, b in enumerate(self.bodies):
+            if b.half_extent is not None:
+                self.extent_centre[i] = b.extent_centre
+                self.half_extent[i] = b.half_extent
+            else:
+                self.extent_centre[i] = b.center_of_buoyancy
+                self.half_extent[i] = (3.0 * b.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+        self.M_A = np.array([b.added_mass for b in self.bodies]).reshape(nb, 6, 6)
+        self.D_l = np.array([b.linear_damping for b in self.bodies]).reshape(nb, 6, 6)
+        self.d_q = np.array([b.quadratic_damping for b in self.bodies]).reshape(nb, 6)
+        self.r_b = np.array([b.center_of_buoyancy for b in self.bodies]).reshape(nb, 3)
+        self.buoyancy = self.rho * self.g * np.array([b.volume for b in self.bodies])
+
+
+def cross_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (k, 3) arrays into ``out``; cheaper than np.cross."""
+    np.multiply(a[:, 1], b[:, 2], out=out[:, 0])
+    out[:, 0] -= a[:, 2] * b[:, 1]
+    np.multiply(a[:, 2], b[:, 0], out=out[:, 1])
+    out[:, 1] -= a[:, 0] * b[:, 2]
+    np.multiply(a[:, 0], b[:, 1], out=out[:, 2])
+    out[:, 2] -= a[:, 1] * b[:, 0]
+    return out
+
+
+def _cross_force(a: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Spatial cross product a x* p of a twist a = (v, w) and a wrench p = (f, n)."""
+    v, w = a[:3], a[3:]
+    return np.concatenate([np.cross(w, p[:3]), np.cross(v, p[:3]) + np.cross(w, p[3:])])
+
+
+@dataclass(frozen=True)
+class VectorLayout:
+    """Named blocks of a per-body vector, in order; slices are derived from the sizes."""
+
+    blocks: tuple[tuple[str, int], ...]
+
+    @property
+    def size(self) -> int:
+        return sum(n for _, n in self.blocks)
+
+    def __getitem__(self, name: str) -> slice:
+        start = 0
+        for block, n in self.blocks:
+            if block == name:
+                return slice(start, start + n)
+            start += n
+        raise KeyError(name)
+
+
+#: a = [nu_r, |nu_r|, 1] and b = [nu_r, nu_c, z_body, a_bias] of :class:`HydroData`
+A_LAYOUT = VectorLayout((("nu_r", 6), ("abs_nu_r", 6), ("one", 1)))
+B_LAYOUT = VectorLayout((("nu_r", 6), ("nu_c", 3), ("z_body", 3), ("a_bias", 6)))
+
+
+def hydro_constants(model: HydroModel) -> tuple[np.ndarray, np.ndarray]:
+    """The constants of :class:`HydroData`: the map Q (nb, 6, |a| |b|) with w = Q (a (x) b),
+    and the buoyancy lever L_buoyancy (nb, 6, 3), w_buoyancy = L z_body (Fossen eq. 4.6)."""
+    nb, A, B = model.nb, A_LAYOUT, B_LAYOUT
+    Q = np.zeros((nb, 6, A.size, B.size))
+    L_buoyancy = np.zeros((nb, 6, 3))
+    terms = model.terms
+    eye = np.eye(6)
+    a_nu, a_abs, a_one = A["nu_r"].start, A["abs_nu_r"].start, A["one"].start
+    b_nu, b_c, b_z, b_acc = (B[k] for k in ("nu_r", "nu_c", "z_body", "a_bias"))
+    for b in range(nb):
+        M_A = model.M_A[b]
+        if terms.added_coriolis:
+            for i in range(6):
+                for j in range(6):
+                    Q[b, :, a_nu + i, b_nu.start + j] = -_cross_force(eye[i], M_A @ eye[j])
+        if terms.added_current:
+            for i in range(3):          # angular velocity w_i
+                for j in range(3):      # current nu_c,j
+                    rate = np.concatenate([np.cross(eye[i, :3], eye[j, :3]), np.zeros(3)])
+                    Q[b, :, a_nu + 3 + i, b_c.start + j] -= M_A @ rate
+        if terms.quadratic_damping:
+            for k in range(6):
+                Q[b, k, a_abs + k, b_nu.start + k] = -model.d_q[b, k]
+        if terms.linear_damping:
+            Q[b, :, a_one, b_nu] = -model.D_l[b]
+        if terms.buoyancy:
+            r = model.r_b[b]
+            S = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+            L_buoyancy[b] = -model.buoyancy[b] * np.vstack([np.eye(3), S])
+            Q[b, :, a_one, b_z] = L_buoyancy[b]
+        if terms.added_mass:
+            Q[b, :, a_one, b_acc] = -M_A
+    return Q.reshape(nb, 6, A.size * B.size), L_buoyancy
+
+
+class HydroData:
+    """Precomputed map and scratch arrays for :func:`hydro_wrenches`.
+
+    Every term of the hydrodynamic wrench of a body is bilinear in two per-body vectors
+    (:data:`A_LAYOUT`, :data:`B_LAYOUT`),
+
+        a = [nu_r (6), |nu_r| (6), 1],   b = [nu_r (6), nu_c (3), z_body (3), a_bias (6)],
+
+    so all bodies take one outer product and one batched product, w = Q (a (x) b):
+
+    * -C_A(nu_r) nu_r = -nu_r x* (M_A nu_r) (Fossen 2011, eq. 6.43) and the current term
+      -M_A [w x nu_c; 0] are the (nu_r, nu_r) and (nu_r, nu_c) blocks;
+    * -diag(d_q) |nu_r| nu_r is the (|nu_r|, nu_r) block;
+    * -D_l nu_r, the buoyancy -rho g V [z_body; r_b x z_body] (Fossen eq. 4.6) and
+      -M_A a_bias are the (1, b) block.
+
+    Terms switched off are zero blocks.  The caller (the
+    :class:`~uvms_pin.physics.dynamics.Dynamics`) fills :attr:`nu` (body twists), :attr:`axes`
+    ([nu_c z_body] as columns) and :attr:`a_bias`; :func:`hydro_wrenches` forms nu_r.
+    """
+
+    def __init__(self, model: HydroModel,
+                 constants: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        nb, A, B = model.nb, A_LAYOUT, B_LAYOUT
+        b_nu, b_c, b_z, b_acc = (B[k] for k in ("nu_r", "nu_c", "z_body", "a_bias"))
+        # shared read only between the data of one DynamicsModel
+        self.Q, self.L_buoyancy = hydro_constants(model) if constants is None else constants
+        self.current = model.terms.current
+        self.nu = np.zeros((nb, 6))                   # body twists nu_b, link frames
+        self.a = np.zeros((nb, A.size))
+        self.a[:, A["one"]] = 1.0
+        self.b = np.zeros((nb, B.size))
+        self.ab = np.zeros((nb, A.size, B.size))
+        self._ab_col = self.ab.reshape(nb, A.size * B.size, 1)
+        # named views of a and b
+        self.nu_r = self.b[:, b_nu]
+        self.nu_c = self.b[:, b_c]
+        self.z_body = self.b[:, b_z]
+        self.a_bias = self.b[:, b_acc]
+        self.abs_nu_r = self.a[:, A["abs_nu_r"]]
+        self.a_nu_r = self.a[:, A["nu_r"]]
+        # [nu_c z_body] as the columns of a (nb, 3, 2) view, filled by one matmul
+        axes = self.b[:, b_c.start:b_z.stop]
+        if b_c.stop != b_z.start:
+            raise AssertionError("B_LAYOUT: nu_c and z_body must be adjacent")
+        self.axes = axes.reshape(nb, 2, 3).transpose(0, 2, 1)
+
+
+def hydro_wrenches(hdata: HydroData, out: np.ndarray, still_water: bool = False) -> None:
+    """All hydrodynamic wrenches of the bodies, link frames, (nb, 6) into ``out``.
+
+    Needs, per body, the twist ``hdata.nu`` (6), the current's linear velocity in the
+    body's axes R_b^T v_c and the inertial z axis in the body's axes R_b^T e_z
+    (``hdata.axes``), and Jdot_b zeta, the spatial acceleration at zeta_dot = 0
+    (``hdata.a_bias``).  Forms nu_r = nu - [nu_c; 0] (``still_water``: nu_c = 0).
+
+    ``out`` = -M_A (a_bias + [w x nu_c; 0]) - C_A(nu_r) nu_r - D(nu_r) nu_r + buoyancy
+    (see :class:`HydroData`).
+    """
+    np.copyto(hdata.nu_r, hdata.nu)
+    if hdata.current and not still_water:
+        hdata.nu_r[:, :3] -= hdata.nu_c
+    np.copyto(hdata.a_nu_r, hdata.nu_r)
+    np.abs(hdata.nu_r, out=hdata.abs_nu_r)
+    np.multiply(hdata.a[:, :, None], hdata.b[:, None, :], out=hdata.ab)
+    np.matmul(hdata.Q, hdata._ab_col, out=out[:, :, None])

@@ -1,0 +1,89 @@
+"""Sensors: a wrist force sensor and state measurement, with seeded noise.
+
+The force sensor samples the true contact force f (eq. 11, inertial axes) at its own rate,
+adds a constant bias and white noise, and low-pass filters it with a first-order filter of
+cut-off ``cutoff_hz`` (exact discretisation).  State measurement adds white noise to
+eta, nu and qdot.  All randomness comes from seeded generators: a run is reproducible
+bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config.schema import ForceSensorConfig, StateSensorConfig
+from ..errors import SensorError
+
+
+class ForceSensor:
+    """Samples, biases, corrupts and filters the contact force.
+
+    Attributes:
+        reading: the latest filtered reading [N], shape (3,).
+    """
+
+    def __init__(self, config: ForceSensorConfig) -> None:
+        if config.rate_hz <= 0:
+            raise SensorError(f"sensors.force.rate_hz: expected > 0, got {config.rate_hz}.")
+        self.config = config
+        self.period = 1.0 / config.rate_hz
+        self.bias = np.asarray(config.bias, dtype=float)
+        self.ideal = not (config.noise_std > 0 or config.cutoff_hz or np.any(self.bias))
+        self.reset()
+
+    def reset(self) -> None:
+        self.rng = np.random.default_rng(self.config.seed)
+        self.reading = np.zeros(3)
+        self.next_sample = 0.0
+
+    def due(self, t: float) -> bool:
+        """Whether a sample is due at t (then :meth:`update` takes one)."""
+        return t + 1e-12 >= self.next_sample
+
+    def update(self, t: float, true_force: np.ndarray) -> None:
+        """Sample ``true_force`` (the contact force at t) if a sample is due; raises
+        SensorError on a non-finite force."""
+        if not self.due(t):
+            return
+        self.next_sample += self.period
+        if not math.isfinite(float(true_force.sum())):
+            raise SensorError(f"force sensor at t = {t:.4f} s read {true_force.tolist()}; "
+                              "expected finite forces.")
+        if self.ideal:
+            self.reading[:] = true_force
+            return
+        raw = true_force + self.bias
+        if self.config.noise_std > 0:
+            raw = raw + self.config.noise_std * self.rng.standard_normal(3)
+        if self.config.cutoff_hz:
+            alpha = 1.0 - math.exp(-2 * math.pi * self.config.cutoff_hz * self.period)
+            self.reading += alpha * (raw - self.reading)
+        else:
+            self.reading = raw
+
+
+class StateSensor:
+    """Adds white noise to the state (eta, nu, q, qdot) in paper coordinates."""
+
+    def __init__(self, config: StateSensorConfig, n_joints: int) -> None:
+        self.config = config
+        self.n = n_joints
+        self.std = np.concatenate([[config.position_noise_std] * 3,
+                                   [config.attitude_noise_std] * 3,
+                                   [config.joint_noise_std] * n_joints])
+        self.std_v = np.concatenate([[config.velocity_noise_std] * 6,
+                                     [config.joint_rate_noise_std] * n_joints])
+        self.noisy = bool(np.any(self.std) or np.any(self.std_v))
+        self.reset()
+
+    def reset(self) -> None:
+        self.rng = np.random.default_rng(self.config.seed)
+
+    def measure(self, eta_q: np.ndarray, zeta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Noisy copies of [eta q] and zeta."""
+        if not self.noisy:
+            return eta_q, zeta
+        return (eta_q + self.std * self.rng.standard_normal(eta_q.size),
+                zeta + self.std_v * self.rng.standard_normal(zeta.size))

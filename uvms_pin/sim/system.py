@@ -1,0 +1,459 @@
+"""System: the loaded UVMS with its kinematics in the paper's coordinates."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pinocchio as pin
+
+from ..config import Config, PartConfig
+from ..errors import ConfigError, ModelError, StateError
+from ..model.hydro_estimates import collision_shapes, estimate_from_shapes, shapes_extent
+from ..model.hydro_params import TERMS, BodyHydro, HydroTerms, HydroWarning, body_from_config
+from ..model.uvms_model import PartSpec, UvmsModel
+from ..physics import kinematics as kin
+from ..physics.contact import ContactModel
+from ..physics.current import Current
+from ..physics.dynamics import Dynamics, DynamicsModel
+from ..physics.free_surface import free_surface_box_warnings
+from ..physics.hydrodynamics import HydroModel
+from ..physics.probe import OutputProbe
+from ..physics.state import State
+
+
+def part_spec(part: PartConfig) -> PartSpec:
+    return PartSpec(urdf=part.urdf, convention=part.convention, parent_link=part.parent_link,
+                    xyz=tuple(part.xyz), rpy=tuple(np.radians(part.rpy_deg)),
+                    prefix=part.prefix, locked_joints=tuple(part.locked_joints.items()),
+                    armature=tuple(part.armature.items()))
+
+
+class System:
+    """A UVMS: Pinocchio model (free-flyer root, NED) plus its environment: the model side
+    of the Model/Data split, read only after loading.
+
+    What changes during a run (Pinocchio data, contact and current state, sensors, the
+    integrator's cache) lives in a :class:`~uvms_pin.sim.run_data.RunData` that each
+    Simulator run makes for itself.  The query methods below (mass matrix, bias forces,
+    kinematics...) are pure functions of the state they are given: each makes its own data
+    (or takes one, ``data=``), so threads may call them at once on one System.
+
+    Attributes:
+        config: the configuration it was built from.
+        uvms: the Pinocchio model and frame bookkeeping.
+        model: the Pinocchio model.
+        hydro: per-body hydrodynamic parameters.
+        contacts: the contact planes.
+        current_velocity: the current's velocity at t = 0 [m/s], inertial axes (3,) (a
+            Gauss-Markov current's runs start there).
+        nv: number of dofs, 6 + n.
+        n_joints: number of manipulator joints n.
+        dynamics_model: the constants of the dynamics, built once and shared by every run's
+            and query's :class:`~uvms_pin.physics.dynamics.Dynamics` data.
+    """
+
+    def __init__(self, config: Config, uvms: UvmsModel) -> None:
+        self.config = config
+        self.uvms = uvms
+        self.model = uvms.model
+        self.nv = self.model.nv
+        self.n_joints = self.nv - 6
+        self.end_effector_frame = uvms.end_effector_frame
+        self.hydro = build_hydro_model(config, uvms)
+        planes = config.system.contacts
+        self.contacts = ContactModel(
+            planes, [uvms.frame_id(p.frame) if p.frame else self.end_effector_frame
+                     for p in planes])
+        self.current_velocity = Current(config.system.current).velocity.copy()
+        self.current_velocity.flags.writeable = False
+        self.dynamics_model = DynamicsModel(self.model, self.hydro, self.contacts,
+                                            self.end_effector_frame)
+
+    @property
+    def effective_gravity(self) -> float:
+        """|g| acting on the bodies' masses [m/s^2]: 0 when the ``weight`` term is off."""
+        return abs(float(self.config.system.gravity)) if self.hydro.terms.weight else 0.0
+
+    def new_dynamics(self) -> Dynamics:
+        """A new evaluation workspace of this system's dynamics (eq. 9-10), its planes as at
+        t = 0; whoever makes it owns it."""
+        return self.dynamics_model.create_data()
+
+    # ------------------------------------------------------------------ dynamics
+    def _dynamics(self, state: State, data: Dynamics | None) -> Dynamics:
+        self._check(state)
+        if data is None:
+            return self.dynamics_model.create_data()
+        if data.dmodel is not self.dynamics_model:
+            raise ValueError("data: a Dynamics of another system; expected one of "
+                             "this system's (System.new_dynamics()).")
+        return data
+
+    def mass_matrix(self, state: State, data: Dynamics | None = None) -> np.ndarray:
+        """M(q) of eq. 6, added mass included, symmetric positive definite (6+n, 6+n).
+
+        ``data``: a workspace of :meth:`new_dynamics` to evaluate in (default: a new one),
+        as for the other dynamics queries."""
+        return self._dynamics(state, data).mass_matrix(state.q_pin)
+
+    def bias_forces(self, state: State, data: Dynamics | None = None) -> np.ndarray:
+        """C(q, zeta) zeta + D(q, zeta) zeta + g(q, R) of eq. 6, hydrodynamics and the
+        current (:attr:`current_velocity`) included, shape (6+n,)."""
+        return self._dynamics(state, data).bias_forces(state.q_pin, state.v,
+                                                       self.current_velocity)
+
+    def restoring_forces(self, state: State, data: Dynamics | None = None) -> np.ndarray:
+        """g(q, R) of eq. 6: weight minus buoyancy, generalized, shape (6+n,)."""
+        return self._dynamics(state, data).restoring_forces(state.q_pin)
+
+    def forward_dynamics(self, state: State, tau, tip_force=None,
+                         data: Dynamics | None = None) -> np.ndarray:
+        """zeta_dot of eq. 9-10 for the generalized input ``tau`` (6+n).
+
+        ``tip_force`` is an external linear force on the end-effector, inertial axes,
+        applied to the robot.  Contact planes of the config act too, as at t = 0, and the
+        current :attr:`current_velocity`.
+        """
+        dyn = self._dynamics(state, data)
+        tau = kin.as_vector("tau", tau, self.nv)
+        tip = None if tip_force is None else kin.as_vector("tip_force", tip_force, 3)
+        zeta_dot = dyn.evaluate(state.q_pin, state.v, tau, self.current_velocity,
+                                tip).copy()
+        if not np.all(np.isfinite(zeta_dot)):
+            raise StateError(f"forward dynamics overflow: zeta_dot = {zeta_dot.tolist()} for "
+                             f"tau = {tau.tolist()}; expected inputs of a physical size "
+                             "(|tau| far below 1e300).")
+        return zeta_dot
+
+    def contact_forces(self, state: State) -> np.ndarray:
+        """f of every plane (eq. 11-12, on the environment, inertial axes) at the state, the
+        planes as at t = 0, shape (n_planes, 3)."""
+        self._check(state)
+        probe = OutputProbe(self.model, self.contacts, self.end_effector_frame,
+                            self.contacts.new_state())
+        probe.evaluate(state.q_pin, state.v)
+        return probe.contact.forces.copy()
+
+    # ------------------------------------------------------------------ states
+    def state(self, eta, q=None, nu=None, qdot=None, t: float = 0.0) -> State:
+        """A state from paper coordinates, SI units and radians.
+
+        Args:
+            eta: [x y z phi theta psi] (NED position [m], ZYX Euler angles [rad]).
+            q: joint positions [rad], shape (n,); zeros when None.
+            nu: body-fixed vehicle velocity [nu_1 nu_2], shape (6,); zeros when None.
+            qdot: joint rates, shape (n,); zeros when None.
+
+        Raises:
+            StateError: wrong size, a non-finite entry, anything but numbers (a string, a
+                bool), or an angle beyond +-2 pi rad (Euler angles, revolute joints: most
+                likely degrees), as the config loader checks.
+        """
+        from ..physics.state import check_angles, numbers, revolute_joints
+
+        n = self.n_joints
+        eta = numbers("eta", eta, 6)
+        check_angles("eta", eta, (3, 4, 5))
+        q = np.zeros(n) if q is None else numbers("q", q, n)
+        check_angles("q", q, revolute_joints(self.model))
+        nu = np.zeros(6) if nu is None else numbers("nu", nu, 6)
+        qdot = np.zeros(n) if qdot is None else numbers("qdot", qdot, n)
+        if not (isinstance(t, (int, float, np.integer, np.floating))
+                and not isinstance(t, (bool, np.bool_))):
+            raise StateError(f"t is {t!r}; expected a time in seconds (a number).")
+        return State.checked(kin.paper_to_pin_q(eta, q), np.concatenate([nu, qdot]), t)
+
+    def state_from_pin(self, q_pin, v, t: float = 0.0) -> State:
+        """A state from Pinocchio's (q, v), checked (see :meth:`State.checked`)."""
+        st = State.checked(q_pin, v, t)
+        if st.q_pin.size != self.model.nq:
+            raise StateError(f"q_pin has {st.q_pin.size} entries; this system expects "
+                             f"{self.model.nq} (7 + {self.n_joints}).")
+        return st
+
+    def initial_state(self) -> State:
+        """The configured initial state (``initial_state`` section)."""
+        init = self.config.initial_state
+        joints = np.radians(init.joints_deg) if init.joints_deg else np.zeros(self.n_joints)
+        eta = np.concatenate([init.position, np.radians(init.attitude_deg)])
+        return self.state(eta, joints)
+
+    # ------------------------------------------------------------------ kinematics
+    def _forward(self, state: State, data: pin.Data | None) -> pin.Data:
+        self._check(state)
+        data = self.model.createData() if data is None else data
+        pin.forwardKinematics(self.model, data, state.q_pin)
+        pin.updateFramePlacements(self.model, data)
+        return data
+
+    def _frame(self, frame: str | int) -> int:
+        """A frame id from a name or an id, checked."""
+        if isinstance(frame, str):
+            return self.uvms.frame_id(frame)
+        n = len(self.model.frames)
+        if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) \
+                or not 0 <= frame < n:
+            raise ModelError(f"frame {frame!r}: expected a frame name or an id in [0, {n}); "
+                             f"frames: {[f.name for f in self.model.frames]}.")
+        return int(frame)
+
+    def _check(self, state: State) -> None:
+        if state.q_pin.size != self.model.nq or state.v.size != self.nv:
+            raise StateError(f"state has q_pin={state.q_pin.size}, v={state.v.size}; this "
+                             f"system expects {self.model.nq} and {self.nv}.")
+
+    def frame_placement(self, state: State, frame: str | int,
+                        data: pin.Data | None = None) -> pin.SE3:
+        """Placement of a frame in the inertial (NED) frame.
+
+        ``data``: a Pinocchio data of :attr:`model` to compute in (default: a new one), as
+        for the other kinematic queries."""
+        fid = self._frame(frame)
+        return self._forward(state, data).oMf[fid].copy()
+
+    def end_effector_position(self, state: State, data: pin.Data | None = None) -> np.ndarray:
+        """eta_ee1: end-effector position in the inertial frame, shape (3,)."""
+        return self.frame_placement(state, self.end_effector_frame, data).translation.copy()
+
+    def frame_jacobian(self, state: State, frame: str | int,
+                       data: pin.Data | None = None) -> np.ndarray:
+        """6 x (6+n) Jacobian of a frame: [linear velocity (inertial axes); angular
+        velocity (inertial axes)] = J zeta."""
+        fid = self._frame(frame)
+        self._check(state)
+        data = self.model.createData() if data is None else data
+        return pin.computeFrameJacobian(self.model, data, state.q_pin, fid,
+                                        pin.LOCAL_WORLD_ALIGNED).copy()
+
+    def end_effector_jacobian(self, state: State, data: pin.Data | None = None) -> np.ndarray:
+        """J_pos of eq. 5: eta_ee1_dot = J_pos zeta, shape (3, 6+n)."""
+        return self.frame_jacobian(state, self.end_effector_frame, data)[:3]
+
+    def end_effector_jacobian_w(self, state: State, data: pin.Data | None = None
+                                ) -> np.ndarray:
+        """J_w = [J_pos; J_or] of eq. 5, with eta_ee2_dot = J_or zeta (ZYX Euler rates).
+
+        Raises:
+            SingularityError: when the end-effector's pitch is at +-90 deg (eq. 4).
+        """
+        self._check(state)
+        fid = self.end_effector_frame
+        data = self.model.createData() if data is None else data
+        pin.computeJointJacobians(self.model, data, state.q_pin)  # and the kinematics
+        R = pin.updateFramePlacement(self.model, data, fid).rotation
+        J = pin.getFrameJacobian(self.model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        eta_ee2 = kin.rotation_to_euler(R)
+        # eq. 4: nu_ee2 = J_k,o(eta_ee2) eta_ee2_dot, with nu_ee2 = R^T omega_world
+        J_or = np.column_stack([kin.euler_rates_from_body_rates(eta_ee2, R.T @ J[3:, k])
+                                for k in range(self.nv)])
+        return np.vstack([J[:3], J_or])
+
+    def submerged_fractions(self, state: State) -> np.ndarray:
+        """Each body's submerged fraction f_b at ``state`` (ones with the free surface off),
+        in the order of :attr:`hydro`'s bodies (docs/physics.md, "Free surface")."""
+        dyn = self._dynamics(state, None)
+        dyn.mass_matrix(state.q_pin)      # the fractions at q, as the physics
+        return dyn.fraction.copy()
+
+    def body_table(self) -> list[str]:
+        """One line per hydrodynamic body: mass, volume, buoyancy, source; then W - B.
+
+        With the free surface on, each body not fully submerged at the initial state says
+        how much of it is, and a line before the totals gives the buoyancy and W - B at that
+        state."""
+        g = self.config.system.gravity
+        rho = self.hydro.rho
+        lines = []
+        mass_by_link = link_masses(self.uvms)
+        total_w = sum(mass_by_link.values()) * g
+        total_b = 0.0
+        surface = self.hydro.free_surface
+        fractions = self.submerged_fractions(self.initial_state()) if surface else None
+        for i, body in enumerate(self.hydro.bodies):
+            b = rho * g * body.volume
+            total_b += b
+            wet = ("" if fractions is None or fractions[i] == 1.0 else
+                   f", {100 * fractions[i]:.0f} % submerged at the start")
+            lines.append(f"  body {body.link}: mass {mass_by_link.get(body.link, 0.0):.3f} kg, "
+                         f"volume {body.volume:.5f} m^3, buoyancy {b:.1f} N ({body.source})"
+                         f"{wet}")
+        if fractions is not None:       # before the totals, which stay the last line
+            start_b = float(rho * g * sum(f * body.volume for f, body in
+                                          zip(fractions, self.hydro.bodies, strict=True)))
+            wet = int(np.sum(fractions == 1.0))
+            lines.append(f"at the start, under the free surface z = 0: buoyancy {start_b:.1f} "
+                         f"N, weight minus buoyancy {total_w - start_b:+.1f} N ({wet} of "
+                         f"{len(fractions)} bodies fully submerged)")
+        lines.append(f"total weight {total_w:.1f} N, buoyancy {total_b:.1f} N, "
+                     f"weight minus buoyancy {total_w - total_b:+.1f} N")
+        return lines
+
+    # ------------------------------------------------------------------ summary
+    def summary(self) -> dict:
+        """Dofs, frames and masses per body (used by ``uvms-pin check``)."""
+        model = self.model
+        bodies = {model.names[j]: float(model.inertias[j].mass) for j in range(1, model.njoints)}
+        return {
+            "nv": self.nv,
+            "n_joints": self.n_joints,
+            "joints": list(self.uvms.joint_names),
+            "end_effector": model.frames[self.end_effector_frame].name,
+            "frames": [f.name for f in model.frames],
+            "body_masses_kg": bodies,
+            "total_mass_kg": float(sum(bodies.values())),
+        }
+
+
+def link_masses(uvms: UvmsModel) -> dict[str, float]:
+    """Mass of each URDF link (from the composed URDF's inertials)."""
+    import xml.etree.ElementTree as ET
+
+    out = {}
+    for link in ET.fromstring(uvms.urdf_xml).findall("link"):
+        mass = link.find("inertial/mass")
+        out[link.get("name")] = float(mass.get("value")) if mass is not None else 0.0
+    return out
+
+
+def build_hydro_model(config: Config, uvms: UvmsModel) -> HydroModel:
+    """Per-body hydrodynamics: config entries over estimates from collision shapes.
+
+    Raises:
+        ConfigError: a configured link that is not in the model, a density out of range.
+        ModelError: a collision geometry the estimates cannot read, or a mesh file that
+            cannot be read.
+    """
+    import xml.etree.ElementTree as ET
+
+    from ..config import config_label
+    from ..errors import close_matches
+
+    label = config_label(config)
+    hcfg = config.system.hydrodynamics
+    rho = hcfg.fluid_density
+    if not rho > 0:
+        raise ConfigError(f"{label}: key 'system.hydrodynamics.fluid_density' is {rho!r}; "
+                          "expected > 0 kg/m^3 (water: ~1000-1030).")
+    links = {link.get("name"): link for link in ET.fromstring(uvms.urdf_xml).findall("link")}
+    for name in hcfg.links:
+        if name not in links:
+            raise ConfigError(f"{label}: key 'system.hydrodynamics.links.{name}': no such link "
+                              f"in the model.{close_matches(name, links)} Links: "
+                              f"{sorted(links)}.")
+    ballast = {b.name for b in config.system.ballast}
+    masses = link_masses(uvms)
+    total_mass = sum(masses.values())
+    bodies: list[BodyHydro] = []
+    no_shape: list[str] = []
+    for name, link in links.items():
+        entry = hcfg.links.get(name)
+        # a ballast item's sphere is always read: its volume is part of the item
+        estimate_it = hcfg.estimate_missing or name in ballast
+        if entry is None and not estimate_it:
+            continue
+        shapes = collision_shapes(link)
+        estimate = estimate_from_shapes(name, shapes, rho) if estimate_it else None
+        if entry is None and estimate is None:
+            # a link whose weight matters (a placeholder frame of 1e-9 kg does not)
+            if masses.get(name, 0.0) > NEGLIGIBLE_MASS * total_mass and name not in ballast:
+                no_shape.append(name)
+            continue
+        body = body_from_config(name, entry, estimate,
+                                f"{label}: system.hydrodynamics.links.{name}")
+        extent = shapes_extent(shapes)  # for the free surface; None: a sphere of its volume
+        if extent is not None:
+            body = dataclasses.replace(body, extent_centre=extent[0], half_extent=extent[1])
+        bodies.append(body)
+    frame_ids = np.array([uvms.frame_id(b.link) for b in bodies], dtype=int)
+    _check_ballast_places(config, uvms, bodies, label)
+    for name in no_shape:
+        warnings.warn(f"{label}: link '{name}' has a mass of {masses[name]:.4g} kg but no "
+                      "<collision> shape to estimate its volume from, and no "
+                      f"'system.hydrodynamics.links.{name}' entry: it displaces no water (no "
+                      "buoyancy, added mass or damping). Give it a collision shape, or its "
+                      f"volume with 'system.hydrodynamics.links.{name}.volume' (0 if it "
+                      "displaces none).", HydroWarning, stacklevel=3)
+    if not bodies:
+        how = ("no link has a collision shape or a 'system.hydrodynamics.links' entry"
+               if hcfg.estimate_missing else
+               "'system.hydrodynamics.estimate_missing' is false and no link is listed "
+               "under 'system.hydrodynamics.links'")
+        warnings.warn(f"{label}: no body displaces water ({how}): the system moves as in a "
+                      "vacuum, with its weight and no buoyancy, added mass or damping. Give "
+                      "its links collision shapes, or their parameters under "
+                      "'system.hydrodynamics.links'.", HydroWarning, stacklevel=3)
+    if hcfg.free_surface:
+        for message in free_surface_box_warnings(bodies, rho, config.system.gravity, label):
+            warnings.warn(message, HydroWarning, stacklevel=3)
+    terms = HydroTerms(**{t: bool(getattr(hcfg.terms, t)) for t in TERMS})
+    return HydroModel(bodies, frame_ids, rho, config.system.gravity, terms,
+                      free_surface=hcfg.free_surface)
+
+
+#: a link with no collision shape is warned about when its mass is above this fraction of
+#: the system's (as feasibility.NEGLIGIBLE for a massless link's buoyancy)
+NEGLIGIBLE_MASS = 1e-3
+#: a ballast item may reach at most this far outside the system's envelope, in multiples of
+#: the envelope's largest side, and at least BALLAST_MIN_REACH [m]
+BALLAST_REACH, BALLAST_MIN_REACH = 1.0, 0.5
+
+
+def system_envelope(uvms: UvmsModel, bodies: list[BodyHydro], skip: set[str] = frozenset()
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) corners [m] of the system's envelope in the NED body frame at zero
+    joint angles: the axis-aligned box of the bodies' free-surface boxes and of every link
+    origin (links in ``skip`` left out)."""
+    import xml.etree.ElementTree as ET
+
+    model = uvms.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    names = [link.get("name") for link in ET.fromstring(uvms.urdf_xml).findall("link")]
+    points = [data.oMf[uvms.frame_id(n)].translation for n in names if n not in skip]
+    lo, hi = np.min(points, axis=0), np.max(points, axis=0)
+    for b in bodies:
+        if b.link in skip or b.half_extent is None:
+            continue
+        placement = data.oMf[uvms.frame_id(b.link)]
+        centre = placement.act(b.extent_centre)
+        half = np.abs(placement.rotation) @ b.half_extent
+        lo, hi = np.minimum(lo, centre - half), np.maximum(hi, centre + half)
+    return lo, hi
+
+
+def _check_ballast_places(config: Config, uvms: UvmsModel, bodies: list[BodyHydro],
+                          label: str) -> None:
+    """Refuse a ballast item whose sphere reaches far outside the rest of the system.
+
+    Raises:
+        ConfigError: naming the item's key, where it is, and the envelope.
+    """
+    items = config.system.ballast
+    if not items:
+        return
+    from ..model.uvms_model import LEAD_DENSITY
+
+    lo, hi = system_envelope(uvms, bodies, skip={b.name for b in items})
+    reach = max(BALLAST_REACH * float(np.max(hi - lo)), BALLAST_MIN_REACH)
+    model = uvms.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    for i, item in enumerate(items):
+        centre = data.oMf[uvms.frame_id(item.name)].translation
+        volume = item.mass / LEAD_DENSITY if item.volume is None else item.volume
+        radius = (3.0 * volume / (4.0 * np.pi)) ** (1.0 / 3.0)
+        outside = float(np.max(np.maximum(lo - (centre - radius), centre + radius - hi)))
+        if outside <= reach:
+            continue
+        box = ", ".join(f"{axis} {a:.3g}..{b:.3g}" for axis, a, b in zip("xyz", lo, hi,
+                                                                            strict=True))
+        raise ConfigError(
+            f"{label}: key 'system.ballast[{i}]': ballast '{item.name}' (a sphere of radius "
+            f"{radius:.3g} m) at [{', '.join(f'{v:.4g}' for v in centre)}] m, NED body "
+            f"frame, reaches {outside:.3g} m outside the system's envelope ({box} m: the "
+            "box of its collision shapes and link origins at zero joint angles); expected "
+            f"within {reach:.3g} m of it (the envelope's largest side, at least "
+            f"{BALLAST_MIN_REACH:g} m). Check 'xyz' (in the frame of its 'link'), its "
+            "volume and its units.")
