@@ -26,7 +26,7 @@ from uvms_pin.compose.composer import STATION_GOALS, compose, write_composed
 from uvms_pin.config.shipped import urdf_dir
 from uvms_pin.errors import ConfigError, ModelError
 from uvms_pin.model import catalog
-from uvms_pin.model.uvms_model import example_robot_data_share, resolve_uri
+from uvms_pin.model.urdf_checks import example_robot_data_share, resolve_uri
 from uvms_pin.outputs.run_report import judge_run
 from uvms_pin.runner import build_simulator
 

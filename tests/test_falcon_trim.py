@@ -20,7 +20,7 @@ import pytest
 import uvms_pin
 from uvms_pin.control.motion import per_dof, restoring_parameters
 from uvms_pin.errors import UrdfRepairWarning
-from uvms_pin.model.uvms_model import LEAD_DENSITY
+from uvms_pin.model.composition import LEAD_DENSITY
 from uvms_pin.runner import build_simulator
 
 from .conftest import CONFIGS

@@ -19,17 +19,12 @@ import numpy as np
 import pytest
 
 import uvms_pin
-from uvms_pin.analysis.feasibility import (
-    BuoyancyWarning,
-    FeasibilityWarning,
-    ThrusterEnvelope,
-    check_feasibility,
-    describe_direction,
-    mission_target_state,
-    support_function,
-)
+from uvms_pin.analysis.buoyancy import BuoyancyWarning
+from uvms_pin.analysis.feasibility import FeasibilityWarning, check_feasibility, describe_direction
+from uvms_pin.analysis.mission_targets import mission_target_state
+from uvms_pin.analysis.thrust_envelope import ThrusterEnvelope, support_function
 from uvms_pin.errors import ConfigError, FeasibilityError
-from uvms_pin.model.uvms_model import example_robot_data_share
+from uvms_pin.model.urdf_checks import example_robot_data_share
 
 from .conftest import CONFIGS, ERD
 

@@ -21,7 +21,16 @@ import yaml
 
 import uvms_pin
 from uvms_pin import validation
-from uvms_pin.physics import thruster_models as tm
+from uvms_pin.physics.benzon2022 import (
+    BENZON2022_TABLE4_SPEEDS,
+    Benzon2022,
+    benzon2022_state_space,
+    terminal_speed,
+    terminal_speeds,
+)
+from uvms_pin.physics.t200 import T200, T200Table, t200_table
+from uvms_pin.physics.thruster_base import FirstOrderLag, IdealThruster, expm
+from uvms_pin.physics.thruster_models import ThrusterBank, model_from_config
 from uvms_pin.sim.simulator import Controller
 
 from .conftest import CONFIGS, ROOT
@@ -57,7 +66,7 @@ def sheets():
 
 @pytest.fixture(scope="module")
 def table():
-    return tm.T200Table.load(TABLE)
+    return T200Table.load(TABLE)
 
 
 # ---------------------------------------------------------------------------------- T200
@@ -70,7 +79,7 @@ def test_the_shipped_table_names_its_source(sheets):
     for sheet in sheets.values():
         np.testing.assert_array_equal(sheet["pwm"], np.arange(1100.0, 1901.0, 4.0))
     # the shipped default is the same file
-    assert Path(tm.t200_table().source).resolve() == TABLE.resolve()
+    assert Path(t200_table().source).resolve() == TABLE.resolve()
 
 
 @pytest.mark.parametrize("voltage", [12.0, 16.0, 20.0])
@@ -81,8 +90,8 @@ def test_t200_reproduces_the_table_points(table, sheets, voltage):
     np.testing.assert_allclose(table.thrust(s["pwm"], voltage), s["force"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(table.current(s["pwm"], voltage), s["current"], rtol=0,
                                atol=1e-12)
-    pwm_model = tm.T200(voltage)
-    norm_model = tm.T200(voltage, "normalized")
+    pwm_model = T200(voltage)
+    norm_model = T200(voltage, "normalized")
     np.testing.assert_allclose(pwm_model.thrust(s["pwm"]), s["force"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(norm_model.thrust((s["pwm"] - 1500) / 400), s["force"],
                                rtol=0, atol=1e-12)
@@ -116,7 +125,7 @@ def test_t200_limits(table):
     assert table.max_reverse(16.0) == -table.thrust(1100, 16.0)
     assert table.max_reverse(12.0) == -table.thrust(1104, 12.0) == pytest.approx(28.60, abs=5e-3)
     assert table.max_forward(14.0) == table.thrust(1896, 14.0) == pytest.approx(44.39, abs=5e-3)
-    model = tm.T200(16.0)
+    model = T200(16.0)
     assert (model.max_forward(), model.max_reverse()) == (table.max_forward(16.0),
                                                           table.max_reverse(16.0))
     assert model.max_forward(20.0) == pytest.approx(65.92, abs=0.005)
@@ -155,9 +164,9 @@ def test_t200_dead_band(table, voltage):
     """Zero thrust (and current) over the table's band, thrust just outside it; the inverse
     maps 0 N to 1500 us and any thrust to outside the band."""
     low, high = DEAD_BANDS[voltage]
-    model = tm.T200(voltage)
+    model = T200(voltage)
     assert model.dead_band() == (low, high)
-    assert tm.T200(voltage, "normalized").dead_band() == ((low - 1500) / 400,
+    assert T200(voltage, "normalized").dead_band() == ((low - 1500) / 400,
                                                            (high - 1500) / 400)
     inside = np.linspace(low, high, 101)
     np.testing.assert_array_equal(model.thrust(inside), 0.0)
@@ -178,7 +187,7 @@ def test_t200_forward_reverse_asymmetry(table, sheets, voltage):
     ahead = s["force"][s["pwm"] >= 1600]
     astern = -s["force"][s["pwm"] <= 1400][::-1]
     assert np.all(ahead > astern)
-    assert tm.T200(16.0).thrust(1900) / -tm.T200(16.0).thrust(1100) == pytest.approx(
+    assert T200(16.0).thrust(1900) / -T200(16.0).thrust(1100) == pytest.approx(
         51.44 / 39.91, rel=1e-3)
 
 
@@ -204,25 +213,25 @@ def test_t200_interpolates_linearly_between_voltages(table, sheets):
         with pytest.raises(ValueError, match="outside the table"):
             table.curve(bad)
         with pytest.raises(ValueError, match="outside the table"):
-            tm.T200(bad)
+            T200(bad)
 
 
 def test_t200_normalized_command_maps_linearly_to_pwm():
-    pwm, norm = tm.T200(16.0), tm.T200(16.0, "normalized")
+    pwm, norm = T200(16.0), T200(16.0, "normalized")
     for u in (-1.0, -0.5, -0.07, 0.0, 0.07, 0.25, 1.0):
         assert norm.thrust(u) == pwm.thrust(1500 + 400 * u)
     assert norm.thrust(2.0) == pwm.thrust(1900) and norm.thrust(-2.0) == pwm.thrust(1100)
     assert norm.command(51.0) == pytest.approx((pwm.command(51.0) - 1500) / 400, abs=1e-15)
     assert (pwm.unit, norm.unit, pwm.neutral, norm.neutral) == ("us", "1", 1500.0, 0.0)
     with pytest.raises(ValueError, match="command_unit"):
-        tm.T200(16.0, "us")
+        T200(16.0, "us")
 
 
 # ------------------------------------------------------------- von Benzon et al. (2022)
 
 def test_benzon2022_polynomial_by_hand():
     """Eq. 18, F(V) = -140.3 V^9 + 389.9 V^7 - 404.1 V^5 + 176.0 V^3 + 8.9 V."""
-    model = tm.Benzon2022()
+    model = Benzon2022()
     half = (-140.3 / 512 + 389.9 / 128 - 404.1 / 32 + 176.0 / 8 + 8.9 / 2)    # 16.5939453125
     assert half == pytest.approx(16.5939453125, abs=1e-12)
     assert model.thrust(0.5) == pytest.approx(half, abs=1e-12)
@@ -240,7 +249,7 @@ def test_benzon2022_peaks_before_full_input_and_its_inverse_is_the_first_crossin
     """dF/dV(1) = 8.9 + 3 (176) - 5 (404.1) + 7 (389.9) - 9 (140.3) = -17 N: F peaks at
     V* = 0.97166 with 30.62 N, inside [-1, 1].  So the limits are 30.62 N both ways, and the
     inverse returns the least |V| (F(1) = 30.4 N is first reached at V = 0.9375)."""
-    model = tm.Benzon2022()
+    model = Benzon2022()
     slope_at_one = 8.9 + 3 * 176.0 - 5 * 404.1 + 7 * 389.9 - 9 * 140.3
     assert slope_at_one == pytest.approx(-17.0, abs=1e-9)
     v_star = model.peak_input
@@ -266,24 +275,24 @@ def test_expm_against_eigen_decomposition_and_closed_forms(rng):
     """The [6/6] Pade scaling-and-squaring exponential, against V e^(L t) V^-1 (Eq. 19's
     system, whose eigenvalues are distinct), a rotation, a Jordan block and random
     matrices spanning 1e-3..1e3 in norm."""
-    A, _, _ = tm.benzon2022_state_space()
+    A, _, _ = benzon2022_state_space()
     lam, V = np.linalg.eig(A)
     for dt in (1e-5, 1e-3, 5e-3, 0.02, 0.1, 1.0):
         exact = (V @ np.diag(np.exp(lam * dt)) @ np.linalg.inv(V)).real
-        np.testing.assert_allclose(tm.expm(A * dt), exact, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(expm(A * dt), exact, rtol=1e-11, atol=1e-13)
     w = 2.0
-    rot = tm.expm(np.array([[0.0, -w], [w, 0.0]]))
+    rot = expm(np.array([[0.0, -w], [w, 0.0]]))
     np.testing.assert_allclose(rot, [[math.cos(w), -math.sin(w)], [math.sin(w), math.cos(w)]],
                                rtol=0, atol=1e-15)
-    jordan = tm.expm(np.array([[-3.0, 1.0], [0.0, -3.0]]))
+    jordan = expm(np.array([[-3.0, 1.0], [0.0, -3.0]]))
     np.testing.assert_allclose(jordan, math.exp(-3) * np.array([[1.0, 1.0], [0.0, 1.0]]),
                                rtol=1e-14)
-    np.testing.assert_array_equal(tm.expm(np.zeros((3, 3))), np.eye(3))
+    np.testing.assert_array_equal(expm(np.zeros((3, 3))), np.eye(3))
     for scale in (1e-3, 1.0, 30.0):
         M = rng.normal(size=(4, 4)) * scale / 4
         lam, V = np.linalg.eig(M)
         exact = (V @ np.diag(np.exp(lam)) @ np.linalg.inv(V)).real
-        np.testing.assert_allclose(tm.expm(M), exact, rtol=1e-10,
+        np.testing.assert_allclose(expm(M), exact, rtol=1e-10,
                                    atol=1e-12 * np.abs(exact).max())
 
 
@@ -302,7 +311,7 @@ def _eq19_step_response(t: np.ndarray) -> np.ndarray:
 def test_eq19_realisation_is_the_papers_transfer_function():
     """C (sI - A)^-1 B = (6136 s + 108700) / (s^3 + 89 s^2 + 9258 s + 108700) at several s,
     and the DC gain is 1."""
-    A, B, C = tm.benzon2022_state_space()
+    A, B, C = benzon2022_state_space()
     for s in (0.0, 1.0, 13.0, 90j, 10.0 + 50j, 1e3):
         k = C @ np.linalg.solve(s * np.eye(3) - A, B)
         expect = (6136 * s + 108700) / (s ** 3 + 89 * s ** 2 + 9258 * s + 108700)
@@ -315,7 +324,7 @@ def test_benzon2022_dynamics_step_exactly(dt):
     step response at every step end (to round-off); the response reaches 1 - 1/e at
     ~20 ms (the research note: 0.63 at 20 ms), dips to 0.85 at 75 ms and settles at 1 (DC
     gain 1).  Two thrusters, two inputs, at once."""
-    lag = tm.Benzon2022().dynamics(2)
+    lag = Benzon2022().dynamics(2)
     n = round(0.5 / dt)
     out = np.empty((n, 2))
     for k in range(n):
@@ -353,14 +362,14 @@ def test_benzon2022_step_response_landmarks():
         k3 = f(x + 0.5 * h * k2)
         k4 = f(x + h * k3)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    lag = tm.Benzon2022().dynamics(1)
+    lag = Benzon2022().dynamics(1)
     for _ in range(10):
         lag.step(np.array([1.0]), 0.01)
     assert lag.thrust[0] == pytest.approx(108700.0 * x[0] + 6136.0 * x[1], abs=1e-9)
 
 
 def test_first_order_lag_steps_exactly():
-    lag = tm.FirstOrderLag([0.1, 0.0])
+    lag = FirstOrderLag([0.1, 0.0])
     for _ in range(3):
         lag.step(np.array([10.0, 10.0]), 0.05)
     assert lag.thrust[0] == pytest.approx(10.0 * (1 - math.exp(-1.5)), rel=1e-14)
@@ -372,9 +381,9 @@ def test_first_order_lag_steps_exactly():
 def test_bank_commands_limits_and_dynamics():
     """Mixed models: each thruster's limits are its model's, capped by the config's; the
     commands are in each model's unit; the static thrust is the allocator's to round-off."""
-    ideal = tm.IdealThruster(50.0, 40.0, 0.1)
-    models = [tm.T200(16.0), tm.T200(16.0), tm.Benzon2022(), ideal, tm.T200(12.0, "normalized")]
-    bank = tm.ThrusterBank(models, caps=[(500, 500), (45.0, 500), (500, 500), (500, 500),
+    ideal = IdealThruster(50.0, 40.0, 0.1)
+    models = [T200(16.0), T200(16.0), Benzon2022(), ideal, T200(12.0, "normalized")]
+    bank = ThrusterBank(models, caps=[(500, 500), (45.0, 500), (500, 500), (500, 500),
                                          (500, 500)])
     np.testing.assert_allclose(bank.max_forward, [51.43622, 45.0, 30.62175, 50.0, 36.42349],
                                atol=1e-5)
@@ -396,7 +405,7 @@ def test_bank_commands_limits_and_dynamics():
     assert -10.0 < thrust[2] < 0
     bank.reset()
     np.testing.assert_array_equal(bank.thrust, 0.0)
-    static = tm.ThrusterBank([tm.T200(16.0)] * 3)
+    static = ThrusterBank([T200(16.0)] * 3)
     assert not static.has_dynamics
     static.set_thrust(np.array([10.0, -10.0, 0.0]))
     np.testing.assert_allclose(static.thrust, [10.0, -10.0, 0.0], rtol=0, atol=1e-13)
@@ -417,11 +426,11 @@ def test_terminal_speeds_match_table4():
     +1.1 %).  At the model's peak, 30.62 N, still within 3 % (+2.3, +0.3, +1.5 %)."""
     linear, quadratic = _table_a1_damping()
     assert linear[:3] == [13.7, 0.0, 33.0] and quadratic[:3] == [141.0, 217.0, 190.0]
-    for thrust in (tm.Benzon2022().thrust(1.0), tm.Benzon2022().max_forward()):
-        speeds = tm.terminal_speeds(linear, quadratic, thrust)
-        for axis, published in tm.BENZON2022_TABLE4_SPEEDS.items():
+    for thrust in (Benzon2022().thrust(1.0), Benzon2022().max_forward()):
+        speeds = terminal_speeds(linear, quadratic, thrust)
+        for axis, published in BENZON2022_TABLE4_SPEEDS.items():
             assert speeds[axis] == pytest.approx(published, rel=0.03), (axis, thrust, speeds)
-    speeds = tm.terminal_speeds(linear, quadratic, 30.4)
+    speeds = terminal_speeds(linear, quadratic, 30.4)
     for k, (axis, force) in enumerate((("surge", 4 * 30.4 / math.sqrt(2)),
                                        ("sway", 4 * 30.4 / math.sqrt(2)),
                                        ("heave", 4 * 30.4))):
@@ -429,8 +438,8 @@ def test_terminal_speeds_match_table4():
         assert linear[k] * v + quadratic[k] * v * v == pytest.approx(force, rel=1e-14)
     assert speeds == pytest.approx({"surge": 0.73384, "sway": 0.62948, "heave": 0.71786},
                                    abs=1e-5)
-    assert tm.terminal_speed(0.0, 0.0, 0.0) == 0.0
-    assert tm.terminal_speed(10.0, 0.0, 5.0) == 0.5
+    assert terminal_speed(0.0, 0.0, 0.0) == 0.0
+    assert terminal_speed(10.0, 0.0, 5.0) == 0.5
 
 
 class _Push(validation._AxisPush, Controller):
@@ -452,9 +461,9 @@ def test_benzon2022_terminal_speeds_simulated():
             t.pop(key, None)
         t.update(model="benzon2022", time_constant=0.0)
     system = uvms_pin.load_system(uvms_pin.load_config(raw, base_dir=CONFIGS))
-    peak = tm.Benzon2022().max_forward()
+    peak = Benzon2022().max_forward()
     limits = system.config.system.actuators.thrusters
-    assert [tm.model_from_config(t) for t in limits] == [tm.Benzon2022()] * 8
+    assert [model_from_config(t) for t in limits] == [Benzon2022()] * 8
     linear, quadratic = _table_a1_damping()
     net_weight = 13.5 * 9.82 - 1000.0 * 9.82 * 0.0134
     for axis, name, total in ((0, "surge", 4 * peak / math.sqrt(2)),
@@ -466,6 +475,6 @@ def test_benzon2022_terminal_speeds_simulated():
         assert result.thrust_saturated[late].max() == 0
         simulated = result.nu[late, axis].mean()
         extra = net_weight if axis == 2 else 0.0
-        predicted = tm.terminal_speed(linear[axis], quadratic[axis], force + extra)
+        predicted = terminal_speed(linear[axis], quadratic[axis], force + extra)
         assert simulated == pytest.approx(predicted, rel=1e-3), (name, simulated, predicted)
-        assert simulated == pytest.approx(tm.BENZON2022_TABLE4_SPEEDS[name], rel=0.03)
+        assert simulated == pytest.approx(BENZON2022_TABLE4_SPEEDS[name], rel=0.03)

@@ -110,7 +110,7 @@ class _AxisPush:
 def bluerov2_checks() -> list[Check]:
     """Table 4's maximum speeds with the paper's own thruster model (benzon2022 on all
     eight, pushed on one axis at 99.9 % of capacity), and the roll period of Table A1."""
-    from .physics import thruster_models as tm
+    from .physics.benzon2022 import BENZON2022_TABLE4_SPEEDS, Benzon2022
     from .runner import simulate
     from .sim.measurement import Controller
     from .sim.simulator import Simulator
@@ -125,14 +125,14 @@ def bluerov2_checks() -> list[Check]:
         t.pop("voltage", None)
         t.update(model="benzon2022", time_constant=0.0)
     system = _load(raw)
-    peak = tm.Benzon2022().max_forward()
+    peak = Benzon2022().max_forward()
     out = []
     for axis, name, total in ((0, "surge", 4 * peak / math.sqrt(2)),
                               (1, "sway", 4 * peak / math.sqrt(2)), (2, "heave", 4 * peak)):
         result = simulate(system, Push(axis, 0.999 * total), duration=10.0)
         speed = float(result.nu[result.t >= 7.0, axis].mean())
         out.append(Check("BlueROV2 Heavy", f"maximum {name} speed, benzon2022 thrusters",
-                         tm.BENZON2022_TABLE4_SPEEDS[name], f"{BENZON}, Table 4", speed,
+                         BENZON2022_TABLE4_SPEEDS[name], f"{BENZON}, Table 4", speed,
                          0.03, "m/s"))
     # roll: J phi'' + B BG phi = 0 linearised, J = I_xx + K_pdot (Table A1)
     from .config import SimulationConfig
@@ -161,13 +161,13 @@ def bluerov2_checks() -> list[Check]:
 
 def t200_checks() -> list[Check]:
     """The table's limits at 12, 16 and 20 V against the model's, and the inverse."""
-    from .physics import thruster_models as tm
+    from .physics.t200 import T200, t200_table
 
-    table = tm.t200_table()
+    table = t200_table()
     out = []
     source = "Blue Robotics, T200 Public Performance Data (2019-09)"
     for volts in (12.0, 16.0, 20.0):
-        model = tm.T200(volts)
+        model = T200(volts)
         for pwm, label in ((1900.0, "forward"), (1100.0, "reverse")):
             published = float(abs(table.thrust(pwm, volts)))
             back = float(abs(model.thrust(model.thrust_to_command(

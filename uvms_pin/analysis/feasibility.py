@@ -44,34 +44,28 @@ warns (:class:`FeasibilityWarning`) above 80 % of the capacity, and warns
 
 from __future__ import annotations
 
-import itertools
 import math
 import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from ..config import config_label
 from ..errors import FeasibilityError
-from ..physics import kinematics as kin
 from ..physics.actuators import Actuators
+from .buoyancy import BuoyancyWarning, check_buoyancy
+from .mission_targets import mission_target_state
+from .thrust_envelope import ThrusterEnvelope
 
 if TYPE_CHECKING:
     from ..physics.state import State
     from ..sim.system import System
 
-#: utilisation (gauge) above which the check warns
-WARN_UTILISATION = 0.8
-#: estimated buoyancy over weight above which a link is warned about (mean density below
-#: half the water's, ~500 kg/m^3)
-BUOYANCY_RATIO = 2.0
-#: a massless link's buoyancy below this fraction of the system's weight is not warned
-#: about (a URDF's placeholder box of 1 cm^3)
-NEGLIGIBLE = 1e-3
 #: numerical slack of the reachability test (relative, on gamma)
 _TOL = 1e-9
+#: utilisation (gauge) above which the check warns
+WARN_UTILISATION = 0.8
 
 #: the vehicle's axes (NED body frame), for each sign
 _AXES = (("surge (+x, forward)", "surge (-x, aft)"),
@@ -85,198 +79,6 @@ _UNITS = ("N", "N", "N", "N m", "N m", "N m")
 
 class FeasibilityWarning(UserWarning):
     """The actuators can hold the system, but above 80 % of their capacity somewhere."""
-
-
-class BuoyancyWarning(UserWarning):
-    """A link's estimated buoyancy is implausible: over twice its weight, or no mass."""
-
-
-# ----------------------------------------------------------------------------- thrusters
-def support_function(B: np.ndarray, forward: np.ndarray, reverse: np.ndarray,
-                     d: np.ndarray) -> np.ndarray:
-    """h(d) = max {d . B u : -reverse <= u <= forward} = sum_i max(fwd_i c_i, -rev_i c_i),
-    c = B^T d: the thrusters' capacity along d (eq. 7), exact.
-
-    Args:
-        B: allocation matrix (6, p).
-        forward, reverse: each thruster's limit along +-its direction [N], > 0, (p,).
-        d: one direction (6,) or several (k, 6), any length.
-
-    Returns:
-        h(d), a float array of shape () or (k,).
-    """
-    c = np.asarray(d, dtype=float) @ B
-    return np.maximum(forward * c, -reverse * c).sum(axis=-1)
-
-
-def zonotope_normals(B: np.ndarray) -> np.ndarray:
-    """Unit normals, both signs, of the hyperplanes spanned by 5 of B's columns (k, 6).
-
-    Every facet of the reachable set {B u : u in a box} is parallel to such a hyperplane,
-    so the half-spaces d . x <= h(d) over these d cut out the set exactly.  A 5-subset of
-    lower rank gives some vector of its null space: still a valid half-space, never a
-    wrong refusal.  There are C(p, 5) subsets (56 for 8 thrusters).
-    """
-    p = B.shape[1]
-    subsets = np.array(list(itertools.combinations(range(p), 5)), dtype=int)
-    _, _, vt = np.linalg.svd(B.T[subsets])          # (k, 5, 6) -> null vector: vt[:, 5]
-    normals = vt[:, 5, :]
-    return np.concatenate([normals, -normals])
-
-
-@dataclass(frozen=True)
-class ThrusterEnvelope:
-    """The reachable set of the vehicle wrench, P = {B u : -rev <= u <= fwd} (eq. 7).
-
-    Attributes:
-        B: allocation matrix (6, p); forward, reverse: the thrusters' limits [N] (p,).
-        normals: facet normals d (k, 6), unit; h: h(d) for each (k,), > 0.
-    """
-
-    B: np.ndarray
-    forward: np.ndarray
-    reverse: np.ndarray
-    normals: np.ndarray = field(init=False, repr=False)
-    h: np.ndarray = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        if self.B.shape[0] != 6 or np.linalg.matrix_rank(self.B) < 6:
-            raise ValueError(f"B must be 6 x p of rank 6 (eq. 7), got shape {self.B.shape} "
-                             f"of rank {np.linalg.matrix_rank(self.B)}.")
-        normals = zonotope_normals(self.B)
-        object.__setattr__(self, "normals", normals)
-        object.__setattr__(self, "h", self.support(normals))
-
-    @classmethod
-    def from_actuators(cls, actuators: Actuators) -> ThrusterEnvelope | None:
-        """The thrusters' envelope; None for an ideal actuator (no thrusters)."""
-        if not actuators.names:
-            return None
-        return cls(actuators.B, actuators.max_thrust, actuators.max_reverse_thrust)
-
-    def support(self, d: np.ndarray) -> np.ndarray:
-        """h(d), see :func:`support_function`."""
-        return support_function(self.B, self.forward, self.reverse, d)
-
-    def axis_capacity(self) -> np.ndarray:
-        """h(+e_k) and h(-e_k) for the 6 axes, shape (2, 6): the largest force or moment the
-        thrusters give along each axis in each sense (the other components free)."""
-        eye = np.eye(6)
-        return np.stack([self.support(eye), self.support(-eye)])
-
-    def gauge(self, w: np.ndarray) -> tuple[float, np.ndarray]:
-        """gamma(w) = max_d (d . w) / h(d) and the maximising facet normal d.
-
-        w is reachable if and only if gamma <= 1; w / gamma is on the boundary of P.
-        """
-        ratios = self.normals @ w / self.h
-        k = int(np.argmax(ratios))
-        return max(float(ratios[k]), 0.0), self.normals[k]
-
-    def largest_scale(self, w0: np.ndarray, a: np.ndarray) -> tuple[float, np.ndarray | None]:
-        """The largest s >= 0 with w0 + s a in P, and the facet normal that stops it (None:
-        unbounded).  Exact: the half-spaces are linear in s.  Negative when w0 is outside."""
-        slope = self.normals @ a
-        slack = self.h - self.normals @ w0
-        rising = slope > 1e-12 * np.abs(self.h)
-        if not np.any(rising):
-            return math.inf, None
-        limits = np.where(rising, slack / np.where(rising, slope, 1.0), np.inf)
-        k = int(np.argmin(limits))
-        return float(limits[k]), self.normals[k]
-
-
-# ----------------------------------------------------------------------------- states
-def mission_target_state(system: System) -> State:
-    """The state the mission drives to, at rest: the vehicle at the position and attitude
-    targets of its IK levels where they give them, the joints at their joint tasks'
-    targets (clamped into joint and attitude ranges), everything else as it starts.
-
-    Read: ``frame_position`` / ``frame_orientation`` of a frame fixed to the vehicle,
-    ``vehicle_position``, ``vehicle_attitude`` (and ``roll_pitch``, ``vehicle_yaw``),
-    ``vehicle_attitude_range`` / ``roll_pitch_range``, ``joint`` and ``joint_range``; a
-    higher level wins.  ``control.mission.position`` is levels[0]'s target when set (as
-    the control loop uses it).  End-effector tasks are left to the IK: the arm keeps its
-    pose.  Without a ``control`` section: the initial state.
-    """
-    from ..ik.tasks import (
-        EndEffectorPositionTask,
-        FrameOrientationTask,
-        FramePositionTask,
-        JointRangeTask,
-        JointTask,
-        VehicleAttitudeRangeTask,
-        VehicleAttitudeTask,
-        VehiclePositionTask,
-        make_task,
-    )
-
-    start = system.initial_state()
-    control = system.config.control
-    if control is None:
-        return start
-    eta, joints = kin.pin_q_to_paper(start.q_pin)
-    source = config_label(system.config)
-    tasks = [make_task(system, lv.task, lv.params, source=source,
-                       prefix=f"control.ik.levels[{i}].params")
-             for i, lv in enumerate(control.ik.levels)]
-    if tasks and control.mission.position is not None \
-            and isinstance(tasks[0], FramePositionTask):
-        tasks[0].set_target(control.mission.position)
-    model = system.model
-    root = next(j for j in range(1, model.njoints)
-                if model.joints[j].shortname() == "JointModelFreeFlyer")
-
-    def on_vehicle(frame: str | int | None) -> pin.SE3 | None:
-        """The frame's placement on the vehicle's joint, None when the arm moves it."""
-        if frame is None:
-            return None
-        f = model.frames[system.uvms.frame_id(frame) if isinstance(frame, str) else frame]
-        return f.placement if f.parentJoint == root else None
-
-    # lowest priority first, so that a higher level overwrites it
-    for task in reversed(tasks):                       # attitude
-        if isinstance(task, FrameOrientationTask):
-            offset = on_vehicle(task.frame)
-            if offset is not None:
-                R = kin.quaternion_to_rotation(task.target_quat) @ offset.rotation.T
-                eta[3:] = kin.rotation_to_euler(R)
-        elif isinstance(task, VehicleAttitudeTask):
-            axes = list(task.axes)
-            eta[3:][axes] = task.target[axes]
-        elif isinstance(task, VehicleAttitudeRangeTask):
-            axes = list(task.axes)
-            lo, hi = task.lo + task.margin, task.hi - task.margin
-            eta[3:][axes] = np.clip(eta[3:][axes], lo[axes], hi[axes])
-    R_v = kin.euler_to_rotation(eta[3:])
-    for task in reversed(tasks):                       # position, at that attitude
-        if isinstance(task, EndEffectorPositionTask):
-            continue
-        if isinstance(task, VehiclePositionTask):
-            axes = list(task.axes)
-            eta[:3][axes] = task.target[axes]
-        elif isinstance(task, FramePositionTask):
-            offset = on_vehicle(task.frame)
-            if offset is None:
-                continue
-            Rt = np.eye(3) if task.rotation is None else task.rotation
-            axes = list(task.axes)
-            p = eta[:3] + R_v @ offset.translation     # the frame, inertial
-            p = p + Rt[:, axes] @ (task.target[axes] - (Rt.T @ p)[axes])
-            eta[:3] = p - R_v @ offset.translation
-    for task in reversed(tasks):                       # joints
-        if isinstance(task, JointTask):
-            joints[_joint_index(system, task.joint)] = task.target
-        elif type(task) is JointRangeTask:
-            i = _joint_index(system, task.joint)
-            joints[i] = np.clip(joints[i], task.lo[0] + task.margin[0],
-                                task.hi[0] - task.margin[0])
-    return system.state(eta, joints)
-
-
-def _joint_index(system: System, joint: str | int) -> int:
-    names = list(system.uvms.joint_names)
-    return int(joint) if not isinstance(joint, str) else names.index(joint)
 
 
 # ----------------------------------------------------------------------------- report
@@ -510,49 +312,6 @@ def _max_force(system: System, check: HoldCheck, envelope: ThrusterEnvelope | No
                 if s < best:
                     best, why = s, f"joint {names[j]}"
     return max(best, 0.0), why
-
-
-def check_buoyancy(system: System) -> list[str]:
-    """Messages for links whose estimated buoyancy exceeds BUOYANCY_RATIO times their
-    weight (mean density below rho / 2), or that displace water with no mass (unless
-    negligibly: under NEGLIGIBLE times the system's weight).
-
-    A link whose volume the config gives (``system.hydrodynamics.links.<link>.volume``),
-    and ballast (foam is light on purpose), is not judged on its density.
-    """
-    from ..sim.system import link_masses
-
-    cfg = system.config.system
-    rho, g = system.hydro.rho, cfg.gravity
-    masses = link_masses(system.uvms)
-    ballast = {b.name for b in cfg.ballast}
-    label = config_label(system.config)
-    total_weight = sum(masses.values()) * g
-    out = []
-    for body in system.hydro.bodies:
-        if body.volume <= 0.0 or body.link in ballast:
-            continue
-        entry = cfg.hydrodynamics.links.get(body.link)
-        given = entry is not None and (entry.volume is not None or (
-            entry.fossen is not None and entry.fossen.volume is not None))
-        mass = masses.get(body.link, 0.0)
-        buoyancy = rho * g * body.volume
-        key = f"system.hydrodynamics.links.{body.link}.volume"
-        if mass <= 0.0:
-            if buoyancy < NEGLIGIBLE * total_weight:
-                continue
-            out.append(f"{label}: link '{body.link}' has no mass but displaces "
-                       f"{body.volume:.3g} m^3 ({buoyancy:.1f} N of buoyancy, "
-                       f"{'given' if given else body.source}): give it its mass in the URDF, "
-                       f"or its displaced volume with '{key}' (0 for none)")
-        elif not given and buoyancy > BUOYANCY_RATIO * mass * g:
-            out.append(f"{label}: link '{body.link}': {mass:.3g} kg in "
-                       f"{body.volume:.3g} m^3 ({body.source}) is {mass / body.volume:.0f} "
-                       f"kg/m^3, a buoyancy of {buoyancy:.1f} N against a weight of "
-                       f"{mass * g:.1f} N ({buoyancy / (mass * g):.1f} times): the collision "
-                       f"shapes overstate its volume or the URDF understates its mass; give "
-                       f"its displaced volume with '{key}'")
-    return out
 
 
 def check_feasibility(system: System, *, warn: bool = True,

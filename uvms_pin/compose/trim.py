@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from ..model.uvms_model import LEAD_DENSITY
+from ..model.composition import LEAD_DENSITY
 
 #: [kg/m^3] syntactic foam of a ROV's buoyancy, rated to about 1000 m: Balmoral's composite
 #: foams are 385-417 kg/m^3 at 915-1220 m; solid syntactics range 290-670 kg/m^3 with the

@@ -23,7 +23,7 @@ _LOADER_FIELD: Mapping = types.MappingProxyType({"set_by_loader": True})
 @dataclass(frozen=True)
 class PartConfig:
     """A URDF part: the vehicle, or an arm mounted on it
-    (see :class:`uvms_pin.model.uvms_model.PartSpec`)."""
+    (see :class:`uvms_pin.model.composition.PartSpec`)."""
 
     urdf: str                                    # path (relative to the config) or package://
     convention: typing.Literal["ned", "ros"] = "ned"  # ros: x fwd, y left, z up -> R_x(pi)
@@ -188,7 +188,7 @@ class SensorsConfig:
 
 @dataclass(frozen=True)
 class BallastConfig:
-    """A trim weight fixed to a link (see :func:`uvms_pin.model.uvms_model.ballast_link`): a solid
+    """A trim weight fixed to a link (see :func:`uvms_pin.model.composition.ballast_link`): a solid
     sphere of ``mass`` and ``volume`` centred at ``xyz``; its weight acts there, and its
     buoyancy rho V g too (estimated from the sphere, whatever ``estimate_missing`` says)."""
 

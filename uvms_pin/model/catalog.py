@@ -300,7 +300,7 @@ class _Found:
 
 def _erd_files() -> list[tuple[Path, str]]:
     """``(file, package:// URI)`` of every example-robot-data URDF (none if not installed)."""
-    from .uvms_model import example_robot_data_share
+    from .urdf_checks import example_robot_data_share
 
     share = example_robot_data_share()
     if share is None:
@@ -311,7 +311,8 @@ def _erd_files() -> list[tuple[Path, str]]:
 
 def _load(urdf: Path, defaults: PartDefaults) -> UvmsModel | None:
     """The part alone as a UVMS model (free flyer, NED root), or None if it does not load."""
-    from .uvms_model import ROOT_LINK, PartSpec, build_model, compose_urdf
+    from .composition import ROOT_LINK, PartSpec, compose_urdf
+    from .uvms_model import build_model
 
     spec = PartSpec(urdf=str(urdf), convention=defaults.convention,
                     locked_joints=defaults.locked_joints)
@@ -469,7 +470,7 @@ def model_entry(name: str) -> ModelEntry:
     Raises:
         ConfigError: no listed model has that name; the message lists the names.
     """
-    from .uvms_model import PartSpec, compose_urdf
+    from .composition import PartSpec, compose_urdf
 
     found = _scan().get(name)
     if found is None:

@@ -10,9 +10,10 @@ import pinocchio as pin
 
 from ..config import Config, PartConfig
 from ..errors import ConfigError, ModelError, StateError
+from ..model.composition import PartSpec
 from ..model.hydro_estimates import collision_shapes, estimate_from_shapes, shapes_extent
 from ..model.hydro_params import TERMS, BodyHydro, HydroTerms, HydroWarning, body_from_config
-from ..model.uvms_model import PartSpec, UvmsModel
+from ..model.uvms_model import UvmsModel
 from ..physics import kinematics as kin
 from ..physics.contact import ContactModel
 from ..physics.current import Current
@@ -433,7 +434,7 @@ def _check_ballast_places(config: Config, uvms: UvmsModel, bodies: list[BodyHydr
     items = config.system.ballast
     if not items:
         return
-    from ..model.uvms_model import LEAD_DENSITY
+    from ..model.composition import LEAD_DENSITY
 
     lo, hi = system_envelope(uvms, bodies, skip={b.name for b in items})
     reach = max(BALLAST_REACH * float(np.max(hi - lo)), BALLAST_MIN_REACH)
