@@ -84,7 +84,9 @@ NB01 = [
     from IPython.display import Image, display
 
     import uvms_pin
-    from uvms_pin import metrics, plots, runner, viz
+    from uvms_pin import runner
+    from uvms_pin.analysis import metrics
+    from uvms_pin.outputs import plots, viz
 
     DURATION = 3.0 if SHORT else None      # None: the configs' 20 s
     FRAMES = 60 if SHORT else 600          # replay keyframes
@@ -263,7 +265,7 @@ NB02 = [
     import uvms_pin
     from uvms_pin import runner, viz
     from uvms_pin.config import deep_merge
-    from uvms_pin.model.uvms_model import resolve_uri
+    from uvms_pin.model.urdf_checks import resolve_uri
     from uvms_pin.sim.system import link_masses
 
     DURATION = 2.0 if SHORT else 5.0       # [s] simulated
@@ -738,7 +740,8 @@ NB04 = [
     import pinocchio as pin
 
     import uvms_pin
-    from uvms_pin import metrics, runner
+    from uvms_pin import runner
+    from uvms_pin.analysis import metrics
     from uvms_pin.config import deep_merge
     from uvms_pin.control.base import (
         MotionController,
@@ -748,7 +751,7 @@ NB04 = [
         register_motion_controller,
     )
     from uvms_pin.errors import ConfigError
-    from uvms_pin.sim.simulator import Measurement
+    from uvms_pin.sim.measurement import Measurement
 
     DURATION = 3.0 if SHORT else 20.0
     %matplotlib inline
@@ -967,7 +970,8 @@ NB05 = [
     import numpy as np
 
     import uvms_pin
-    from uvms_pin import metrics, viz
+    from uvms_pin.analysis import metrics
+    from uvms_pin.outputs import viz
     from uvms_pin.sim.system import link_masses
 
     CONFIG = ROOT / "configs" / "bluerov2_alpha5_push.yaml"

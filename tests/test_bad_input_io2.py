@@ -291,7 +291,7 @@ def test_view_skips_nan_samples_with_a_warning(tmp_path):
         f"uvms-pin: warning: {path}: 6 of 21 samples hold NaN or Inf (in q_pin, thrust; "
         "t = 0.03 to 0.14 s); the replay skips them and shows the other 15."]
     assert (tmp_path / "R.html").stat().st_size > 0
-    from uvms_pin.outputs.viz import replay_html
+    from uvms_pin.outputs.replay_page import replay_html
 
     run = load_result(path)
     with pytest.warns(UserWarning, match="6 of 21 samples"):

@@ -12,7 +12,7 @@ import uvms_pin
 from uvms_pin.control.base import make_force_scheme
 from uvms_pin.errors import ConfigError
 from uvms_pin.runner import build_simulator
-from uvms_pin.sim.simulator import Measurement
+from uvms_pin.sim.measurement import Measurement
 
 from .conftest import CONFIGS
 

@@ -25,7 +25,8 @@ from uvms_pin.control.motion import (
     restoring_parameters,
 )
 from uvms_pin.physics import kinematics as kin
-from uvms_pin.sim.simulator import Measurement, Simulator
+from uvms_pin.sim.measurement import Measurement
+from uvms_pin.sim.simulator import Simulator
 
 from .conftest import CONFIGS, ROOT
 

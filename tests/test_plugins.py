@@ -30,7 +30,7 @@ from uvms_pin.control import (
 )
 from uvms_pin.errors import ConfigError
 from uvms_pin.physics import kinematics as kin
-from uvms_pin.sim.simulator import Measurement
+from uvms_pin.sim.measurement import Measurement
 
 from .bodies import body_config, body_urdf
 

@@ -16,7 +16,7 @@ import yaml
 
 import uvms_pin
 from uvms_pin.errors import UvmsError
-from uvms_pin.outputs import viz
+from uvms_pin.outputs import meshcat_scene, replay_page, replay_samples, viz
 from uvms_pin.sim.results import Result
 from uvms_pin.sim.simulator import Simulator
 
@@ -53,7 +53,7 @@ def run() -> tuple[uvms_pin.System, Result]:
 @pytest.fixture(scope="module")
 def replay(run, tmp_path_factory) -> Path:
     system, result = run
-    return viz.write_replay_html(system, result, tmp_path_factory.mktemp("replay") /
+    return replay_page.write_replay_html(system, result, tmp_path_factory.mktemp("replay") /
                                  "replay.html")
 
 
@@ -116,7 +116,7 @@ def test_core_package_imports_no_visualisation() -> None:
 def test_replay_is_self_contained_and_offline(replay: Path) -> None:
     page = replay.read_text(encoding="utf-8")
     # meshcat's viewer (three.js inside) is inlined, not referenced
-    viewer_js = viz.meshcat_viewer_js()
+    viewer_js = replay_page.meshcat_viewer_js()
     assert viewer_js[:2000].replace("</script", "<\\/script") in page
     assert "new MeshCat.Viewer" in page
     assert not re.search(r"<script[^>]*\bsrc\s*=", page, re.I)
@@ -152,7 +152,7 @@ def test_replay_animates_robot_planes_force_and_thrust(run, replay: Path) -> Non
     (anim,) = [c for c in commands if c["type"] == "set_animation"]
     assert commands[-1] is anim, "the animation must come after the nodes it drives"
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
-    samples, rate = viz.frame_samples(result.t, 30.0, viz.MAX_FRAMES)
+    samples, rate = replay_samples.frame_samples(result.t, 30.0, replay_samples.MAX_FRAMES)
     assert rate == 30.0 and len(samples) == 91                   # 3 s in real time
     geoms = system.uvms.build_geometry("visual").geometryObjects
     for g in geoms:
@@ -167,27 +167,28 @@ def test_replay_animates_robot_planes_force_and_thrust(run, replay: Path) -> Non
     force = clips["/meshcat/uvms_ned/forces/end_effector"]
     visible = next(t for t in force["tracks"] if t["name"] == ".visible")
     shown = np.array([k["value"] for k in visible["keys"]])
-    expected = np.linalg.norm(result.f_contact[samples], axis=1) * viz.FORCE_SCALE > 1e-3
+    expected = (np.linalg.norm(result.f_contact[samples], axis=1) * meshcat_scene.FORCE_SCALE
+                > 1e-3)
     np.testing.assert_array_equal(shown, expected)
     assert shown.any() and not shown.all()
     # its shaft grows with the force: 1 m per 200 N, less the head
     shaft = next(t for t in clips["/meshcat/uvms_ned/forces/end_effector/shaft"]["tracks"]
                  if t["name"] == ".scale")
     k = int(np.argmax(np.linalg.norm(result.f_contact[samples], axis=1)))
-    length = np.linalg.norm(result.f_contact[samples[k]]) * viz.FORCE_SCALE
+    length = np.linalg.norm(result.f_contact[samples[k]]) * meshcat_scene.FORCE_SCALE
     assert shaft["keys"][k]["value"][1] == pytest.approx(max(length - 0.15, 1e-4), rel=1e-5)
 
 
 def test_frame_samples_play_in_real_time_and_are_capped() -> None:
     t = np.arange(0.0, 20.0 + 1e-9, 0.01)
-    idx, rate = viz.frame_samples(t, 30.0, 10_000)
+    idx, rate = replay_samples.frame_samples(t, 30.0, 10_000)
     assert rate == 30.0 and len(idx) == 601
     np.testing.assert_allclose(t[idx], np.arange(601) / 30.0, atol=0.005 + 1e-12)
-    idx, rate = viz.frame_samples(t, 30.0, 101)
+    idx, rate = replay_samples.frame_samples(t, 30.0, 101)
     assert len(idx) == 101 and rate == pytest.approx(5.0)
-    assert viz.frame_samples(t[:1], 30.0, 100)[0].tolist() == [0]
+    assert replay_samples.frame_samples(t[:1], 30.0, 100)[0].tolist() == [0]
     with pytest.raises(UvmsError, match="fps"):
-        viz.frame_samples(t, 0.0, 100)
+        replay_samples.frame_samples(t, 0.0, 100)
 
 
 # ----------------------------------------------------------------------------- encoding
@@ -205,10 +206,10 @@ def frame_by_frame_animation(system: uvms_pin.System, result: Result) -> dict:
     from meshcat.animation import Animation
     from meshcat.commands import SetAnimation
 
-    vis = meshcat.Visualizer(window=viz._StaticWindow())
-    scene = viz._load_scene(vis, system, result, result.q_pin[0], viz.FORCE_SCALE,
-                            viz.THRUST_SCALE)
-    samples, rate = viz.frame_samples(result.t, 30.0, viz.MAX_FRAMES)
+    vis = meshcat.Visualizer(window=replay_page._StaticWindow())
+    scene = meshcat_scene.load_scene(vis, system, result, result.q_pin[0],
+                                     meshcat_scene.FORCE_SCALE, meshcat_scene.THRUST_SCALE)
+    samples, rate = replay_samples.frame_samples(result.t, 30.0, replay_samples.MAX_FRAMES)
     y = np.array([0.0, 1.0, 0.0])
 
     def arrow(frame, a, origin, vector, scale) -> None:
@@ -238,7 +239,7 @@ def frame_by_frame_animation(system: uvms_pin.System, result: Result) -> dict:
                 for a, fid, planes in zip(scene.force_arrows, scene.force_frames,
                                           scene.force_planes, strict=True):
                     arrow(frame, a, data.oMf[fid].translation, f_planes[i, planes].sum(axis=0),
-                          viz.FORCE_SCALE)
+                          meshcat_scene.FORCE_SCALE)
                 body = data.oMi[1]
                 for a, t_cfg, u in zip(scene.thrust_arrows,
                                        system.config.system.actuators.thrusters, thrust[i],
@@ -246,7 +247,7 @@ def frame_by_frame_animation(system: uvms_pin.System, result: Result) -> dict:
                     d = np.asarray(t_cfg.direction, dtype=float)
                     arrow(frame, a, body.act(np.asarray(t_cfg.position, dtype=float)),
                           body.rotation @ (d / np.linalg.norm(d)) * float(u),
-                          viz.THRUST_SCALE)
+                          meshcat_scene.THRUST_SCALE)
     finally:
         robot.viewer = live
     packed = umsgpack.packb(SetAnimation(anim, play=True, repetitions=1).lower(),
@@ -263,7 +264,7 @@ def test_replay_tracks_are_float32_typed_arrays(run, replay: Path) -> None:
     _, result = run
     (anim,) = [c for c in embedded_commands(replay.read_text(encoding="utf-8"))
                if c["type"] == "set_animation"]
-    n = len(viz.frame_samples(result.t, 30.0, viz.MAX_FRAMES)[0])
+    n = len(replay_samples.frame_samples(result.t, 30.0, replay_samples.MAX_FRAMES)[0])
     size = {"vector3": 3, "quaternion": 4}
     for a in anim["animations"]:
         for track in a["clip"]["tracks"]:
@@ -303,8 +304,8 @@ def test_replay_poses_equal_the_frame_by_frame_recording(replay: Path,
 def test_replay_skips_the_unused_trimesh_import() -> None:
     """pinocchio.visualize's Viser viewer imports trimesh (about 0.5 s) even without viser;
     the replay skips that import then, and leaves trimesh importable."""
-    code = ("import importlib.util, sys; from uvms_pin import viz; "
-            "viz._pinocchio_meshcat_visualizer(); "
+    code = ("import importlib.util, sys; from uvms_pin.outputs import meshcat_scene; "
+            "meshcat_scene._pinocchio_meshcat_visualizer(); "
             "assert 'pinocchio.visualize' in sys.modules; "
             "viser = importlib.util.find_spec('viser') is not None; "
             "assert viser or 'trimesh' not in sys.modules, 'trimesh imported'; "
@@ -320,7 +321,7 @@ def test_write_is_atomic(run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     system, result = run
     short = Result({k: v[:11] for k, v in result.arrays.items()}, result.config, result.meta)
     target = tmp_path / "out" / "replay.html"
-    viz.write_replay_html(system, short, target, max_frames=5)
+    replay_page.write_replay_html(system, short, target, max_frames=5)
     assert sorted(p.name for p in target.parent.iterdir()) == ["replay.html"]
     assert target.stat().st_mode & 0o777 == 0o644
     before = target.read_bytes()
@@ -330,9 +331,9 @@ def test_write_is_atomic(run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
 
     monkeypatch.setattr("uvms_pin.sim.results.os.replace", broken_replace)
     with pytest.raises(OSError, match="disk full"):
-        viz.write_replay_html(system, result, target)
+        replay_page.write_replay_html(system, result, target)
     with pytest.raises(OSError, match="disk full"):
-        viz.write_replay_html(system, result, tmp_path / "out" / "other.html")
+        replay_page.write_replay_html(system, result, tmp_path / "out" / "other.html")
     monkeypatch.undo()
     assert sorted(p.name for p in target.parent.iterdir()) == ["replay.html"]
     assert target.read_bytes() == before
@@ -340,7 +341,7 @@ def test_write_is_atomic(run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     # a result of another system fails before anything is written
     bad = Result({"t": result.t, "q_pin": result.q_pin[:, :8]}, {}, {})
     with pytest.raises(UvmsError, match="q_pin"):
-        viz.write_replay_html(system, bad, tmp_path / "bad.html")
+        replay_page.write_replay_html(system, bad, tmp_path / "bad.html")
     assert not (tmp_path / "bad.html").exists()
 
 
@@ -498,13 +499,13 @@ def test_replay_animation_plays_as_the_frame_by_frame_one_in_chromium(
 
     _, result = run
     page = replay.read_text(encoding="utf-8")
-    samples, rate = viz.frame_samples(result.t, 30.0, viz.MAX_FRAMES)
+    samples, rate = replay_samples.frame_samples(result.t, 30.0, replay_samples.MAX_FRAMES)
     # the same page with the animation recorded frame by frame (the last command)
     strings = re.findall(r'"([A-Za-z0-9+/=]+)"',
                          page.split("var commands = [", 1)[1].split("];", 1)[0])
     old = [base64.b64decode(s) for s in strings[:-1]]
     old.append(umsgpack.packb(reference_animation, force_float_precision="single"))
-    old_page = viz.static_page(old)
+    old_page = replay_page.static_page(old)
     paths = [a["path"] for a in reference_animation["animations"]]
     force = np.linalg.norm(result.f_contact[samples], axis=1)
     frames = sorted({0, len(samples) // 3, int(np.argmax(force)), len(samples) - 1})

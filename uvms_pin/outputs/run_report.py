@@ -39,7 +39,7 @@ def write_case_study_outputs(system, result: Result, folder: Path) -> list[str]:
     write_atomic_text(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
     names.append("summary.json")
     try:
-        from .viz import write_replay_html
+        from .replay_page import write_replay_html
     except ImportError:
         return names
     write_replay_html(system, result, folder / "replay.html")
