@@ -972,6 +972,7 @@ NB05 = [
     import uvms_pin
     from uvms_pin.analysis import metrics
     from uvms_pin.outputs import viz
+    from uvms_pin.sim.simulator import Simulator
     from uvms_pin.sim.system import link_masses
 
     CONFIG = ROOT / "configs" / "bluerov2_alpha5_push.yaml"
@@ -1021,7 +1022,7 @@ NB05 = [
     '''),
     code('''
     act = cfg.actuators
-    limits = uvms_pin.sim.simulator.Simulator(system).start().data.actuators
+    limits = Simulator(system).start().data.actuators
     print(f"allocation: {act.allocation}")
     print(f"{'':4} {'position [m]':^26} {'direction':^26} {'forward [N]':>12} "
           f"{'reverse [N]':>12} {'lag [s]':>8}")

@@ -18,7 +18,6 @@ import warnings
 MOVED_MODULES: dict[str, tuple[str, ...]] = {
     "actuators": ("physics.actuators",),
     "catalog": ("model.catalog",),
-    "compose": ("compose.composer",),
     "compose_cli": ("compose.commands",),
     "contact": ("physics.contact",),
     "contract": ("sim.contract",),
@@ -32,7 +31,6 @@ MOVED_MODULES: dict[str, tuple[str, ...]] = {
     "kinematics": ("physics.kinematics",),
     "measurement": ("sim.measurement",),
     "metrics": ("analysis.metrics",),
-    "model": ("model.uvms_model",),
     "pinocchio_views": ("physics.pinocchio_views",),
     "plots": ("outputs.plots",),
     "plugin_loader": ("loading.plugins",),
@@ -57,8 +55,6 @@ MOVED_NAMES: dict[tuple[str, str], str] = {
 #: packages that stand where a module stood: (package) -> the modules that hold its names
 REPLACED_MODULES: dict[str, tuple[str, ...]] = {
     "sim": ("sim.simulator",),
-    "model": ("model.uvms_model",),
-    "compose": ("compose.composer",),
 }
 
 

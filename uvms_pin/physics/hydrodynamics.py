@@ -23,13 +23,11 @@ with (Fossen 2011, eq. 6.43, 6.59, 4.6):
   constant over a step, nu_r_dot = nu_dot + [omega x R^T v_c; 0]: that term enters the
   bias forces, not the mass matrix.
 
-When a link's parameters are not given they are estimated from its collision shapes with
-the formulas of :func:`estimate_from_shapes` (documented there).
-
-**Free surface** (``system.hydrodynamics.free_surface``, off by default): the sea surface
-is the plane z = 0 (NED, depth z > 0).  Each body's buoyancy, added mass and damping are
-multiplied by its submerged fraction f_b, from the axis-aligned bounding box of its
-collision shapes (see :class:`FreeSurface` and docs/physics.md, "Free surface").
+This module is the kernel: :class:`HydroModel` (the bodies and the terms switched on),
+its constants and :func:`hydro_wrenches`.  A body's parameters are
+:mod:`uvms_pin.model.hydro_params`, estimated from its collision shapes where not given
+(:mod:`uvms_pin.model.hydro_estimates`); the free surface scales them by each body's
+submerged fraction (:mod:`uvms_pin.physics.free_surface`, docs/physics.md).
 """
 
 from __future__ import annotations
