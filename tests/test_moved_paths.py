@@ -21,9 +21,10 @@ def test_an_old_module_path_warns_and_gives_the_new_objects(old):
     with pytest.warns(DeprecationWarning):
         alias = importlib.import_module(f"uvms_pin.{old}")
     new = importlib.import_module(f"uvms_pin.{MOVED_MODULES[old][0]}")
-    public = [n for n in dir(new) if not n.startswith("_") and n[0].isupper()][:3]
+    public = [n for n in vars(new) if not n.startswith("_")]
+    assert public
     for name in public:
-        assert getattr(alias, name) is getattr(new, name)
+        assert getattr(alias, name) is getattr(new, name), name
 
 
 def test_the_readme_paths_still_work():

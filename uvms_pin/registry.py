@@ -123,6 +123,9 @@ class PluginRegistry:
 
     def make(self, system: Any, name: str, params: Mapping | None, source: str,
              prefix: str) -> Any:
+        """The plugin ``name`` built for ``system`` (the :class:`~uvms_pin.sim.system.System`,
+        typed loosely so that the registry stands below the simulator) from its checked
+        ``params``; messages name ``source`` and the key ``prefix``."""
         # the name sits beside the parameters: "<x>.params" -> "<x>.<name_key>"
         key = (prefix[:-len(".params")] + "." + self.name_key if prefix.endswith(".params")
                else prefix)

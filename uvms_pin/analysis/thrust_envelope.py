@@ -6,14 +6,10 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..physics.actuators import Actuators
-
-if TYPE_CHECKING:
-    pass
 
 
 # ----------------------------------------------------------------------------- thrusters

@@ -7,12 +7,23 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from ..config import Config, config_label
+import numpy as np
+
+from ..config import Config, PartConfig, config_label
 from ..errors import ConfigError, ModelError, StateError, UvmsError, close_matches
+from ..model.composition import PartSpec
 from ..model.uvms_model import UvmsModel, load_uvms_model
 from ..physics.integrators import integrator_class
-from ..sim.system import System, part_spec
+from ..sim.system import System
 from .config_loader import load_config
+
+
+def part_spec(part: PartConfig) -> PartSpec:
+    """A config's part (angles in degrees) as the model's :class:`PartSpec` (radians)."""
+    return PartSpec(urdf=part.urdf, convention=part.convention, parent_link=part.parent_link,
+                    xyz=tuple(part.xyz), rpy=tuple(np.radians(part.rpy_deg)),
+                    prefix=part.prefix, locked_joints=tuple(part.locked_joints.items()),
+                    armature=tuple(part.armature.items()))
 
 
 def _check_against_model(cfg: Config, uvms: UvmsModel, label: str) -> None:

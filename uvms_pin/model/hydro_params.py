@@ -177,5 +177,6 @@ class HydroWarning(UserWarning):
 
 
 def symmetric_part(m: np.ndarray) -> np.ndarray:
-    """(M + M^T) / 2: added mass and linear damping are symmetric (Fossen 2011, eq. 6.x)."""
+    """(M + M^T) / 2: keeps a body's added mass and linear damping symmetric, as M_A and
+    D_l are in Fossen (2011)."""
     return 0.5 * (m + m.T)

@@ -9,16 +9,11 @@ import xml.etree.ElementTree as ET
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError
-
-if TYPE_CHECKING:
-    pass
-
 
 #: Tolerance on inertia checks (kg m^2).
 INERTIA_TOL = 1e-9

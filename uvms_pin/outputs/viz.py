@@ -5,7 +5,7 @@ Three ways to look at a system or a :class:`~uvms_pin.sim.results.Result`:
 * :func:`write_replay_html` writes one HTML file that plays the run as an animation in any
   browser, with no network and no server: meshcat's viewer (three.js) is inlined and the
   scene is embedded as meshcat commands, the animation's keyframes as typed arrays (see
-  :func:`_animation_command`);
+  :mod:`uvms_pin.outputs.replay_page`);
 * :func:`view` shows the system (and optionally plays a run) in a live meshcat server, for
   scripts and notebooks;
 * :func:`view_result` rebuilds the system of a saved result and writes (and opens) its

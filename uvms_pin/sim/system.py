@@ -8,9 +8,8 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
-from ..config import Config, PartConfig
+from ..config import Config
 from ..errors import ConfigError, ModelError, StateError
-from ..model.composition import PartSpec
 from ..model.hydro_estimates import collision_shapes, estimate_from_shapes, shapes_extent
 from ..model.hydro_params import TERMS, BodyHydro, HydroTerms, HydroWarning, body_from_config
 from ..model.uvms_model import UvmsModel
@@ -22,13 +21,6 @@ from ..physics.free_surface import free_surface_box_warnings
 from ..physics.hydrodynamics import HydroModel
 from ..physics.probe import OutputProbe
 from ..physics.state import State
-
-
-def part_spec(part: PartConfig) -> PartSpec:
-    return PartSpec(urdf=part.urdf, convention=part.convention, parent_link=part.parent_link,
-                    xyz=tuple(part.xyz), rpy=tuple(np.radians(part.rpy_deg)),
-                    prefix=part.prefix, locked_joints=tuple(part.locked_joints.items()),
-                    armature=tuple(part.armature.items()))
 
 
 class System:

@@ -2,15 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import pinocchio as pin
-
-if TYPE_CHECKING:
-    pass
-
-
 
 #: Below this scalar part of an error quaternion (rotation beyond ~150 deg) the batched
 #: trace formula is replaced by Pinocchio's robust quaternion extraction.

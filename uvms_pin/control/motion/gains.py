@@ -6,16 +6,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...errors import ConfigError
-
-if TYPE_CHECKING:
-    pass
-
-
 
 # ----------------------------------------------------------------------------- helpers
 
