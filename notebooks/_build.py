@@ -266,7 +266,7 @@ NB02 = [
     from uvms_pin import runner, viz
     from uvms_pin.config import deep_merge
     from uvms_pin.model.urdf_checks import resolve_uri
-    from uvms_pin.sim.system import link_masses
+    from uvms_pin.sim.hydro_assembly import link_masses
 
     DURATION = 2.0 if SHORT else 5.0       # [s] simulated
     FRAMES = 40 if SHORT else 300          # replay keyframes
@@ -973,7 +973,7 @@ NB05 = [
     from uvms_pin.analysis import metrics
     from uvms_pin.outputs import viz
     from uvms_pin.sim.simulator import Simulator
-    from uvms_pin.sim.system import link_masses
+    from uvms_pin.sim.hydro_assembly import link_masses
 
     CONFIG = ROOT / "configs" / "bluerov2_alpha5_push.yaml"
     F_TARGET, BAND, WINDOW = 10.0, 0.2, (18.0, 20.0)   # [N], [N], [s]: the config's claim

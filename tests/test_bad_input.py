@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin.campaign.spec import parse_path
+from uvms_pin.campaign.config_paths import parse_path
 from uvms_pin.runner import build_simulator
 
 from .bad_input import rows_api, rows_cli, rows_config, rows_io2, rows_model2

@@ -26,11 +26,11 @@ import pytest
 import yaml
 
 import uvms_pin
-from uvms_pin import runner
 from uvms_pin.campaign.plan import make_plan
 from uvms_pin.campaign.spec import campaign_from_dict, load_campaign
 from uvms_pin.config.shipped import ShippedNameWarning
 from uvms_pin.errors import OutputError
+from uvms_pin.outputs import run_folder
 from uvms_pin.sim.results import load_result
 
 from .bad_input.rows_cli import short_config
@@ -64,7 +64,7 @@ def test_concurrent_nested_outputs_lose_no_run(tmp_path, order):
     proc = subprocess.Popen([*CLI, "run", str(slow), "--out", str(first), "--quiet"],
                             text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        staging = first.parent / f".{first.name}{runner.STAGING_SUFFIX}"
+        staging = first.parent / f".{first.name}{run_folder.STAGING_SUFFIX}"
         _wait_for(lambda: staging.is_dir() or proc.poll() is not None, what="staging")
         assert proc.poll() is None, proc.communicate()
         refused = _cli("run", str(quick), "--out", str(second), "--quiet", cwd=tmp_path)
@@ -80,7 +80,7 @@ def test_concurrent_nested_outputs_lose_no_run(tmp_path, order):
     assert load_result(first / "results.npz").config["name"] == "slow"
     if order == "outer_first":
         assert not (nest / "inner").exists()
-    assert not [p for p in tmp_path.rglob(".*") if p.name.endswith(runner.STAGING_SUFFIX)]
+    assert not [p for p in tmp_path.rglob(".*") if p.name.endswith(run_folder.STAGING_SUFFIX)]
 
 
 def test_nested_staging_is_refused_after_the_lock_in_both_orders(tmp_path):
@@ -89,28 +89,29 @@ def test_nested_staging_is_refused_after_the_lock_in_both_orders(tmp_path):
     check passed before the first run's staging folder existed (the race of two runs
     started together)."""
     nest = tmp_path / "nest"
-    runner.check_output_folder(nest / "inner")           # passes: no run holds anything
-    with runner.staging_folder(nest):
+    run_folder.check_output_folder(nest / "inner")           # passes: no run holds anything
+    with run_folder.staging_folder(nest):
         with pytest.raises(OutputError, match=r"is inside .*nest, which another"):
-            runner.check_output_folder(nest / "inner")
+            run_folder.check_output_folder(nest / "inner")
         with pytest.raises(OutputError, match="which another uvms-pin run is writing"), \
-                runner.staging_folder(nest / "inner"):
+                run_folder.staging_folder(nest / "inner"):
             pass
-    with runner.staging_folder(nest / "inner"):
+    with run_folder.staging_folder(nest / "inner"):
         with pytest.raises(OutputError, match=r"holds .*inner, which another"), \
-                runner.staging_folder(nest):
+                run_folder.staging_folder(nest):
             pass
-        with pytest.raises(OutputError, match=r"holds .*inner"), runner.staging_folder(tmp_path):
+        with pytest.raises(OutputError, match=r"holds .*inner"), \
+                run_folder.staging_folder(tmp_path):
             pass                                          # two levels around it
-    with runner.staging_folder(nest):                    # both ended: free again
+    with run_folder.staging_folder(nest):                    # both ended: free again
         pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["nest"]
 
 
 def test_a_stale_staging_folder_is_no_live_run(tmp_path):
     """A killed run's staging folder (no lock held) does not block a nested run."""
-    (tmp_path / f".nest{runner.STAGING_SUFFIX}").mkdir()
-    runner.refuse_nested_runs(tmp_path / "nest" / "inner")
+    (tmp_path / f".nest{run_folder.STAGING_SUFFIX}").mkdir()
+    run_folder.refuse_nested_runs(tmp_path / "nest" / "inner")
 
 
 # --- shipped names: one resolution order ---------------------------------------------------

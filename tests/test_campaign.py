@@ -16,9 +16,10 @@ import yaml
 
 from uvms_pin.campaign import add_sweep_command, load_campaign, make_plan, read_csv, run_campaign
 from uvms_pin.campaign import executors as executors_mod
+from uvms_pin.campaign.config_paths import parse_path
+from uvms_pin.campaign.criteria import parse_criterion
 from uvms_pin.campaign.executors import run_task
 from uvms_pin.campaign.plan import _lhs
-from uvms_pin.campaign.spec import parse_criterion, parse_path
 from uvms_pin.errors import ConfigError, UvmsError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -22,10 +22,11 @@ import pytest
 import uvms_pin
 from uvms_pin.analysis.metrics import summarize
 from uvms_pin.compose.commands import add_compose_command, add_models_command
-from uvms_pin.compose.composer import STATION_GOALS, compose, write_composed
+from uvms_pin.compose.composer import compose, write_composed
+from uvms_pin.compose.config_text import STATION_GOALS
 from uvms_pin.config.shipped import urdf_dir
 from uvms_pin.errors import ConfigError, ModelError
-from uvms_pin.model import catalog
+from uvms_pin.model import catalog, envelope
 from uvms_pin.model.urdf_checks import example_robot_data_share, resolve_uri
 from uvms_pin.outputs.run_report import judge_run
 from uvms_pin.runner import build_simulator
@@ -169,7 +170,7 @@ def test_the_trim_meets_its_target_and_zeroes_the_static_moments(composed, pair)
     assert np.all(np.abs(moments) < 0.01), moments
     assert np.all(stiffness > 0), stiffness                   # G below B: it rights itself
     # every item is a sphere inside the vehicle's collision envelope
-    lo, hi = catalog.collision_extent(catalog.model_entry(pair[0]))
+    lo, hi = envelope.collision_extent(catalog.model_entry(pair[0]))
     for item in system.config.system.ballast:
         volume = item.mass / 11340.0 if item.volume is None else item.volume
         radius = (3 * volume / (4 * math.pi)) ** (1 / 3)

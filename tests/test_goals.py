@@ -235,7 +235,7 @@ def test_summary_keys_carry_units_and_old_names_still_read():
     """Every numeric summary key ends in its unit (or is a count, a fraction, a ratio);
     an old summary upgrades; an old name in a campaign criterion reads, converted."""
     from uvms_pin.analysis.metrics import summarize, upgrade_summary
-    from uvms_pin.campaign.spec import parse_criterion
+    from uvms_pin.campaign.criteria import parse_criterion
 
     system = uvms_pin.load_system(CONFIGS / "paper_case_study.yaml")
     summary = summarize(uvms_pin.simulate(system, duration=0.1))

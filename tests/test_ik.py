@@ -257,13 +257,14 @@ def test_range_margin_setter_revalidates_the_range():
 def test_layout_one_job_per_module():
     """Kinematics cache, task bases, one module per task family, stack, result."""
     from uvms_pin.ik import frame_cache, result, stack, tasks
-    from uvms_pin.ik.tasks import task
+    from uvms_pin.ik.tasks import range_task, task
 
     assert ik.Kinematics is frame_cache.Kinematics
     assert (ik.TaskStack, ik.case_study_levels, ik.paper_weights) == (
         stack.TaskStack, stack.case_study_levels, stack.paper_weights)
     assert (ik.IkResult, ik.LevelResult) == (result.IkResult, result.LevelResult)
-    assert (ik.Task, ik.RangeTask) == (task.Task, task.RangeTask) == (tasks.Task, tasks.RangeTask)
+    assert (ik.Task, ik.RangeTask) == (task.Task, range_task.RangeTask) == (
+        tasks.Task, tasks.RangeTask)
     families = {
         position_task: {"FramePositionTask", "EndEffectorPositionTask", "VehiclePositionTask"},
         orientation_task: {"FrameOrientationTask", "VehicleAttitudeTask", "RollPitchTask",

@@ -29,13 +29,14 @@ FLOORS = (
     ("runner",),
     ("validation",),
     ("campaign",),
+    ("console",),
     ("cli",),
     ("",),                  # uvms_pin/__init__.py, the public names
 )
 FLOOR_OF = {top: i for i, tops in enumerate(FLOORS) for top in tops}
 #: what the physics must never reach (the issue-26 example rule, stated on its own)
 ABOVE_PHYSICS = ("sim", "ik", "control", "loading", "analysis", "outputs", "compose",
-                 "runner", "validation", "campaign", "cli")
+                 "runner", "validation", "campaign", "console", "cli")
 
 
 def _module_name(path: Path) -> str:
@@ -159,6 +160,16 @@ def test_no_two_modules_share_a_name():
     leaves = Counter(name.rpartition(".")[2] for name, path in MODULES.items()
                      if path.name not in ("__init__.py", "__main__.py"))
     assert not [n for n, k in leaves.items() if k > 1], leaves.most_common(3)
+
+
+#: "no module over about 400 lines" (issue 26): the bound, with a margin of 5 %
+MAX_MODULE_LINES = 420
+
+
+def test_no_module_is_over_about_400_lines():
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"split these (one job a room): {long}"
 
 
 def test_errors_import_nothing_of_the_package():

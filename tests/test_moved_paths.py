@@ -41,14 +41,21 @@ def test_the_readme_paths_still_work():
 
 
 @pytest.mark.parametrize(("package", "module"), sorted(
-    (p, m[0]) for p, m in REPLACED_MODULES.items()))
+    (p, m) for p, modules in REPLACED_MODULES.items() for m in modules))
 def test_a_package_where_a_module_stood_gives_its_old_names(package, module):
+    """Every public name of the modules that hold the old module's names (``__all__``, or
+    each class and function defined there) is reachable from the package, with a warning."""
     new = importlib.import_module(f"uvms_pin.{module}")
-    name = next(n for n in sorted(vars(new)) if not n.startswith("_")
-                and getattr(getattr(new, n), "__module__", None) == new.__name__)
-    with pytest.warns(DeprecationWarning, match=f"uvms_pin.{module}.{name}"):
-        value = getattr(importlib.import_module(f"uvms_pin.{package}"), name)
-    assert value is getattr(new, name)
+    names = getattr(new, "__all__", None) or [
+        n for n in sorted(vars(new)) if not n.startswith("_")
+        and getattr(getattr(new, n), "__module__", None) == new.__name__]
+    stand = importlib.import_module(f"uvms_pin.{package}")
+    names = [n for n in names if n not in vars(stand)]
+    assert names
+    for name in names:
+        with pytest.warns(DeprecationWarning, match=f"uvms_pin.[a-z_.]+.{name}"):
+            value = getattr(stand, name)
+        assert value is getattr(new, name), name
 
 
 def test_a_name_that_never_existed_is_an_attribute_error():

@@ -18,6 +18,7 @@ import pytest
 from uvms_pin import runner
 from uvms_pin.cli import main
 from uvms_pin.errors import OutputError
+from uvms_pin.outputs import run_folder
 from uvms_pin.sim.results import load_result
 
 from .bad_input.rows_cli import campaign, fake_result, short_config
@@ -78,7 +79,7 @@ def test_the_summary_is_the_second_runs(tmp_path, capsys):
 @pytest.mark.parametrize("atomic", [True, False], ids=["exchange", "rename-aside"])
 def test_both_swaps_leave_the_new_run_and_no_hidden_folder(tmp_path, monkeypatch, atomic):
     if not atomic:
-        monkeypatch.setattr(runner, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)
     config = short_config(tmp_path / "cfg", "rel", "paper_release.yaml", duration=0.2)
     out = tmp_path / "X"
     for _ in range(2):
@@ -95,11 +96,11 @@ def test_recovery_after_a_kill_between_the_two_renames(tmp_path):
     staging = tmp_path / ".X.uvms-staging"
     fake_result(old / "results.npz")
     fake_result(staging / "results.npz")                    # the whole new run, unswapped
-    runner.check_output_folder(out)
+    run_folder.check_output_folder(out)
     assert sorted(_files(out)) == ["results.npz"] and not old.exists()
     assert not staging.exists()
     fake_result(old / "results.npz")                        # new in place, old not removed
-    runner.check_output_folder(out)
+    run_folder.check_output_folder(out)
     assert out.is_dir() and not old.exists()
 
 
@@ -148,7 +149,7 @@ def test_kill_9_at_any_moment_leaves_one_whole_run(tmp_path):
         time.sleep(fraction * full)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
-        runner.recover(out)                           # what the next run does first
+        run_folder.recover(out)                           # what the next run does first
         now = _files(out)
         if now == old:
             kinds.add("old")
@@ -215,7 +216,7 @@ def test_view_never_overwrites_its_input(tmp_path, capsys):
 def test_a_full_disk_is_refused_before_simulating(tmp_path, monkeypatch):
     config = short_config(tmp_path / "cfg", "rel")
     usage = shutil.disk_usage(tmp_path)
-    monkeypatch.setattr(runner.shutil, "disk_usage",
+    monkeypatch.setattr(run_folder.shutil, "disk_usage",
                         lambda p: usage._replace(free=1000))
     called = []
     monkeypatch.setattr(runner, "_simulate", lambda *a: called.append(a))

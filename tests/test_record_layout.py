@@ -9,9 +9,9 @@ import pytest
 
 from uvms_pin.errors import ConfigError
 from uvms_pin.runner import REPORT_BYTES, build_simulator, estimate_output_bytes
-from uvms_pin.sim import simulator as sim_module
+from uvms_pin.sim import run_size as sim_module
 from uvms_pin.sim.recorder import RUN_CHANNELS, record_bytes, run_channels
-from uvms_pin.sim.simulator import result_width
+from uvms_pin.sim.run_size import result_width
 
 #: the paper's scheme 2 (telemetry, contact planes) and the BlueROV2 push (thruster models)
 CONFIGS = ("paper_scheme2", "bluerov2_alpha5_push")

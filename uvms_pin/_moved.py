@@ -17,7 +17,7 @@ import warnings
 #: old module (under uvms_pin) -> the modules that now hold its names, first match wins
 MOVED_MODULES: dict[str, tuple[str, ...]] = {
     "actuators": ("physics.actuators",),
-    "catalog": ("model.catalog",),
+    "catalog": ("model.catalog", "model.envelope", "compose.commands"),
     "compose_cli": ("compose.commands",),
     "contact": ("physics.contact",),
     "contract": ("sim.contract",),
@@ -41,7 +41,7 @@ MOVED_MODULES: dict[str, tuple[str, ...]] = {
     "sensors": ("physics.sensors",),
     "stability": ("sim.stability",),
     "state": ("physics.state",),
-    "system": ("sim.system", "loading.system_loader"),
+    "system": ("sim.system", "sim.hydro_assembly", "loading.system_loader"),
     "thruster_models": ("physics.thruster_models",),
     "trim": ("compose.trim",),
     "viz": ("outputs.viz",),
@@ -55,6 +55,8 @@ MOVED_NAMES: dict[tuple[str, str], str] = {
 #: packages that stand where a module stood: (package) -> the modules that hold its names
 REPLACED_MODULES: dict[str, tuple[str, ...]] = {
     "sim": ("sim.simulator",),
+    "model": ("model.uvms_model", "model.composition", "model.urdf_checks"),
+    "compose": ("compose.composer", "compose.config_text"),
 }
 
 

@@ -7,11 +7,20 @@ A CONFIG is a YAML path, or the bare name of a shipped config (``uvms-pin config
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 import time
 import warnings
 
+from .console import (
+    EXIT_PIPE_CLOSED,
+    PRINTED,
+    ClosedPipeGuard,
+    print_summary,
+    print_warnings,
+    read_summary,
+    show_warning,
+    warnings_after,
+)
 from .errors import UvmsError
 
 
@@ -112,7 +121,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     (``uvms_pin.analysis.goals.EXIT_GOALS_FAILED``), else 0."""
     from .analysis.feasibility import check_feasibility
     from .analysis.goals import EXIT_GOALS_FAILED, GoalOutcome
-    from .runner import build_simulator, check_output_folder, run_config
+    from .outputs.run_folder import check_output_folder
+    from .runner import build_simulator, run_config
 
     _load_plugin_options(args)
     targets = _run_targets(args.config, args.out)
@@ -124,15 +134,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         check_feasibility(simulators[-1].system)  # the actuators can hold it, or refuse
     failed = []
     for simulator, (_config, out) in zip(simulators, targets, strict=True):
-        with _warnings_after() as caught:
+        with warnings_after() as caught:
             written = run_config(simulator, out, progress=not args.quiet, check=False)
-        _print_warnings(caught)
-        summary = _read_summary(out / "summary.json")
+        print_warnings(caught)
+        summary = read_summary(out / "summary.json")
         if not args.quiet:
             for path in written:
                 print(f"wrote {path}")
             if summary is not None:
-                _print_summary(summary, simulator.system.config)
+                print_summary(summary, simulator.system.config)
         goals = (summary or {}).get("goals", [])
         for goal in goals:
             if not args.quiet or not goal["passed"]:
@@ -144,80 +154,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_GOALS_FAILED
     return 0
-
-
-@contextlib.contextmanager
-def _warnings_after():
-    """Hold the warnings raised inside, to print them after the progress bar."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        yield caught
-
-
-#: the warnings this command has printed (each once, however often it is raised: a model
-#: loaded for the run and again for its replay repeats its load warnings)
-_PRINTED: set[str] = set()
-
-
-def _print_warnings(caught) -> None:
-    """``uvms-pin: warning: ...``, one line each, each once per command."""
-    for w in caught:
-        _print_warning(str(w.message))
-
-
-def _print_warning(text: str) -> None:
-    if text not in _PRINTED:
-        _PRINTED.add(text)
-        print(f"uvms-pin: warning: {text}", file=sys.stderr)
-
-
-def _read_summary(path) -> dict | None:
-    """summary.json, its keys as today's (an older file's upgraded), or None."""
-    import json
-
-    from .analysis.metrics import upgrade_summary
-
-    return upgrade_summary(json.loads(path.read_text())) if path.is_file() else None
-
-
-
-def _at(value) -> str:
-    """``at 1.23 s``, or ``never`` for a time that never came."""
-    return "never" if value is None else f"at {value:.3g} s"
-
-
-def _print_summary(s: dict, cfg) -> None:
-    """The headline numbers of a run that belong to its own mission: the force where it
-    has a desired force, the end-effector errors where its primary task is the end
-    effector, the paper's roll band and min |q2| only where its IK has those tasks."""
-    control = cfg.control
-    tasks = {lv.task for lv in control.ik.levels} if control is not None else set()
-    if control is not None and any(control.mission.force):
-        f = s.get("steady_force_n", {})
-        print(f"  steady force [N]: x {f.get('x', 0):.2f}  y {f.get('y', 0):.2f}  "
-              f"z {f.get('z', 0):.2f};  within 2 N {_at(s.get('force_settling_time_s'))};  "
-              f"peak {s.get('peak_force_n', 0):.1f} N")
-    errors = s.get("steady_motion_error_m", {})
-    if errors:
-        print("  end-effector steady motion error [mm]: "
-              + "  ".join(f"{k} {1e3 * v:.2f}" for k, v in errors.items()))
-    print(f"  vehicle displacement: max {100 * s['vehicle_max_displacement_m']:.1f} cm, at the "
-          f"end {100 * s['vehicle_displacement_end_m']:.1f} cm;  mean speed over the last 5 s "
-          f"{s['steady_vehicle_speed_mm_s']:.2f} mm/s")
-    line = (f"  final roll {s['final_roll_deg']:.2f} deg, pitch "
-            f"{s.get('final_pitch_deg', float('nan')):.2f} deg")
-    if "roll_pitch_range" in tasks:
-        line += f";  roll inside +-10 deg {_at(s.get('roll_enters_range_s'))}"
-    if tasks & {"joint_avoid", "manipulability"}:
-        line += f";  min |q2| {s.get('min_abs_q2_deg', float('nan')):.1f} deg"
-    print(line)
-    if "thruster_saturation_fraction" in s:
-        print(f"  thrusters saturated {100 * s['thruster_saturation_fraction']:.1f} % of the "
-              f"run ({s['thruster_saturation_time_s']:.3g} s)")
-    print(f"  real-time factor {s['real_time_factor']:.1f}")
-    for name, c in s.get("contacts", {}).items():
-        print(f"  contact {name}: first {_at(c['first_contact_s'])}, losses {c['losses']}, "
-              f"peak {c['peak_n']:.1f} N")
 
 
 def _param_list(params: type) -> list[str]:
@@ -361,50 +297,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-#: exit status when the reader of stdout closed it early (``uvms-pin configs | head -1``):
-#: 128 + SIGPIPE, what a shell reports for a Unix tool that the closed pipe stopped
-EXIT_PIPE_CLOSED = 141
-
-
-class _ClosedPipeGuard:
-    """``sys.stdout`` while a command runs: writes pass through until the reader closes the
-    pipe (EPIPE); from then on they are dropped, so the command still finishes its work
-    (a run still writes its folder) and ends with :data:`EXIT_PIPE_CLOSED`."""
-
-    def __init__(self, stream) -> None:
-        self.stream = stream
-        self.closed_by_reader = False
-
-    def write(self, text: str) -> int:
-        if not self.closed_by_reader:
-            try:
-                return self.stream.write(text)
-            except BrokenPipeError:
-                self._closed()
-        return len(text)
-
-    def flush(self) -> None:
-        if not self.closed_by_reader:
-            try:
-                self.stream.flush()
-            except BrokenPipeError:
-                self._closed()
-
-    def _closed(self) -> None:
-        """Point the file descriptor at /dev/null, so that the interpreter's last flush at
-        exit does not fail again."""
-        import os
-
-        self.closed_by_reader = True
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, self.stream.fileno())
-            os.close(devnull)
-
-    def __getattr__(self, name: str):
-        return getattr(self.stream, name)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``uvms-pin`` console script.  Importing this module loads
     neither NumPy nor Pinocchio (the package's names load lazily): each command imports
@@ -413,11 +305,11 @@ def main(argv: list[str] | None = None) -> int:
     Exit status: 0 done; 2 refused; 3 a goal missed; 130 interrupted; 141 the reader of
     stdout closed it early (the command's work was done, the rest of its output dropped).
     """
-    guard = _ClosedPipeGuard(sys.stdout)
+    guard = ClosedPipeGuard(sys.stdout)
     sys.stdout = guard
     shown = warnings.showwarning
-    warnings.showwarning = _show_warning
-    _PRINTED.clear()
+    warnings.showwarning = show_warning
+    PRINTED.clear()
     args = None
     try:
         args = build_parser().parse_args(argv)
@@ -442,11 +334,6 @@ def main(argv: list[str] | None = None) -> int:
     if guard.closed_by_reader and status == 0:
         return EXIT_PIPE_CLOSED
     return status
-
-
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """A warning as one ``uvms-pin: warning: ...`` line (not Python's two-line form)."""
-    _print_warning(str(message))
 
 
 if __name__ == "__main__":

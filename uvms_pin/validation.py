@@ -192,7 +192,7 @@ def alpha5_checks() -> list[Check]:
     """The Alpha 5's mass in air and displaced volume in the shipped hover config."""
     from .config.shipped import configs_dir
     from .loading.system_loader import load_system
-    from .sim.system import link_masses
+    from .sim.hydro_assembly import link_masses
 
     system = load_system(configs_dir() / "bluerov2_alpha5_hover.yaml")
     masses = link_masses(system.uvms)

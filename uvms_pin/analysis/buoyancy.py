@@ -31,7 +31,7 @@ def check_buoyancy(system: System) -> list[str]:
     A link whose volume the config gives (``system.hydrodynamics.links.<link>.volume``),
     and ballast (foam is light on purpose), is not judged on its density.
     """
-    from ..sim.system import link_masses
+    from ..sim.hydro_assembly import link_masses
 
     cfg = system.config.system
     rho, g = system.hydro.rho, cfg.gravity

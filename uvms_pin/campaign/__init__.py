@@ -12,10 +12,11 @@ finishes; the table (CSV, Parquet) and the report do not depend on the executor.
 
 from __future__ import annotations
 
+from .criteria import Criterion
 from .executors import DaskExecutor, ProcessExecutor, SerialExecutor, run_task
 from .plan import Plan, PlannedRun, make_plan
 from .run import CampaignOutcome, run_campaign, run_file
-from .spec import CampaignSpec, Criterion, ParameterSpec, campaign_from_dict, load_campaign
+from .spec import CampaignSpec, ParameterSpec, campaign_from_dict, load_campaign
 from .sweep_command import add_sweep_command, main
 from .table import flatten_metrics, read_csv
 

@@ -22,19 +22,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, UvmsError, close_matches
-from .spec import (
-    CampaignSpec,
-    Criterion,
-    ParameterSpec,
-    Segment,
-    base_raw,
-    check_path,
-    criteria_of,
-    get_path,
-    has_path,
-    parse_path,
-    set_path,
-)
+from .config_paths import Segment, check_path, get_path, has_path, parse_path, set_path
+from .criteria import Criterion
+from .spec import CampaignSpec, ParameterSpec, base_raw, criteria_of
 
 #: a vector parameter with more elements than this is plotted through one summary column
 MAX_PLOTTED_ELEMENTS = 4

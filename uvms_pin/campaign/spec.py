@@ -11,18 +11,17 @@ import contextlib
 import copy
 import dataclasses
 import math
-import operator
-import re
-import types
 import typing
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..config import from_dict, read_yaml
-from ..errors import ConfigError, close_matches
+from ..errors import ConfigError
 from ..loading.config_loader import load_config
+from .config_paths import parse_path
+from .criteria import Criterion, parse_criterion
 
 #: every distribution a parameter may have
 Distribution = typing.Literal["uniform", "log_uniform", "normal", "relative_uniform",
@@ -133,242 +132,8 @@ class CampaignSpec:
 
 # ----------------------------------------------------------------------------- paths
 
-Segment = str | int
-_SEGMENT = re.compile(r"([^.\[\]]+)|\[(-?\d+)\]|(\.)")
-
-
-def parse_path(path: str, where: str) -> tuple[Segment, ...]:
-    """``"system.contacts[1].point[0]"`` -> ``("system", "contacts", 1, "point", 0)``."""
-    out: list[Segment] = []
-    pos, expect_key = 0, True
-    while pos < len(path):
-        m = _SEGMENT.match(path, pos)
-        if m is None:
-            break
-        key, index, dot = m.groups()
-        if key is not None:
-            if not expect_key:
-                break
-            out.append(key)
-            expect_key = False
-        elif index is not None:
-            if expect_key or int(index) < 0:
-                break
-            out.append(int(index))
-        elif dot is not None:
-            if expect_key:
-                break
-            expect_key = True
-        pos = m.end()
-    if pos != len(path) or expect_key or not out or not isinstance(out[0], str):
-        raise ConfigError(f"{where}: '{path}' is not a parameter path; expected keys joined "
-                          "by dots with list indices in brackets, e.g. "
-                          "'system.contacts[0].stiffness'.")
-    return tuple(out)
-
-
-def format_path(segments: Sequence[Segment]) -> str:
-    """The inverse of :func:`parse_path`."""
-    text = ""
-    for s in segments:
-        text += f"[{s}]" if isinstance(s, int) else (f".{s}" if text else s)
-    return text
-
-
-def has_path(data: Any, segments: Sequence[Segment]) -> bool:
-    """True when ``segments`` reach a value that ``data`` sets."""
-    node = data
-    for seg in segments:
-        if isinstance(seg, int):
-            if not isinstance(node, list) or seg >= len(node):
-                return False
-        elif not isinstance(node, Mapping) or seg not in node:
-            return False
-        node = node[seg]
-    return True
-
-
-def check_path(data: Mapping, segments: Sequence[Segment]) -> str | None:
-    """None when ``segments`` name a value of the config ``data``: one it sets, or one the
-    config schema (:class:`uvms_pin.config.Config`, and the plugins' ``Params``) knows and
-    leaves at its default; else what is wrong.  A list entry must exist in ``data``."""
-    from ..config import Config
-
-    return _schema_problem(Config, data, tuple(segments), 0, data)
-
-
-def _plugin_params(raw: Mapping, prefix: tuple[Segment, ...]) -> type | None:
-    """The ``Params`` class of the plugin whose ``params`` mapping ``prefix`` names."""
-    if len(prefix) != 3 or prefix[0] != "control" or prefix[2] != "params":
-        return None
-    from ..control import base
-
-    registry = {"motion_controller": base.motion_controllers,
-                "force_scheme": base.force_schemes}.get(str(prefix[1]))
-    node = raw.get("control", {}).get(prefix[1]) if registry else None
-    if not isinstance(node, Mapping):
-        return None
-    cls = registry().get(node.get("name"))
-    params = getattr(cls, "Params", None)
-    return params if dataclasses.is_dataclass(params) else None
-
-
-def _schema_problem(tp: Any, node: Any, segments: tuple[Segment, ...], k: int,
-                    raw: Mapping) -> str | None:
-    """Walk the schema type ``tp`` and the config value ``node`` along ``segments[k:]``."""
-    if k == len(segments):
-        return None
-    seg = segments[k]
-    here = format_path(segments[:k]) or "<top level>"
-    params = _plugin_params(raw, segments[:k])
-    if params is not None and params is not tp:  # a plugin's params: its Params class
-        return _schema_problem(params, node, segments, k, raw)
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if tp is Any:
-        if node is None:
-            return None  # free-form (a task's params): the dry run checks it
-        if isinstance(seg, int):
-            return (None if isinstance(node, list) and seg < len(node) else
-                    f"'{here}' has no entry [{seg}]")
-        if not isinstance(node, Mapping):
-            return f"'{here}' is {node!r}, not a mapping"
-        return _schema_problem(Any, node.get(seg), segments, k + 1, raw)
-    if origin in (typing.Union, types.UnionType):
-        problems = [_schema_problem(a, node, segments, k, raw) for a in args
-                    if a is not type(None)]
-        return None if any(p is None for p in problems) else problems[0]
-    if dataclasses.is_dataclass(tp):
-        fields = [f.name for f in dataclasses.fields(tp)
-                  if f.init and f.name not in ("base_dir", "raw")]
-        if isinstance(seg, int):
-            return f"'{here}' is a mapping, so [{seg}] does not apply"
-        if seg not in fields:
-            return (f"no key '{seg}' at '{here}'; keys there: {sorted(fields)}."
-                    f"{close_matches(seg, fields)}")
-        child = node.get(seg) if isinstance(node, Mapping) else None
-        return _schema_problem(typing.get_type_hints(tp)[seg], child, segments, k + 1, raw)
-    if origin is tuple:
-        if not isinstance(seg, int):
-            return f"'{here}' is a list, so '{seg}' does not apply"
-        if not isinstance(node, list):
-            return (f"'{here}' is not set in the base config, so there is no entry [{seg}] "
-                    "to vary (vary the whole list)")
-        if seg >= len(node):
-            return f"'{here}' has {len(node)} entries, so [{seg}] is out of range"
-        elem = (args[0] if len(args) == 2 and args[1] is Ellipsis else
-                args[seg] if seg < len(args) else Any)
-        return _schema_problem(elem, node[seg], segments, k + 1, raw)
-    if origin in (dict, Mapping) or tp is dict:
-        if isinstance(seg, int):
-            return f"'{here}' is a mapping, so [{seg}] does not apply"
-        child = node.get(seg) if isinstance(node, Mapping) else None
-        return _schema_problem(args[1] if args else Any, child, segments, k + 1, raw)
-    return f"'{here}' is a single value, so '{format_path(segments[k:])}' does not apply"
-
-
-def get_path(data: Mapping, segments: Sequence[Segment]) -> Any:
-    """The value at ``segments``, or KeyError/IndexError."""
-    node: Any = data
-    for seg in segments:
-        node = node[seg]
-    return node
-
-
-def set_path(data: dict, segments: Sequence[Segment], value: Any) -> None:
-    """Set the value at ``segments`` in place, creating missing mappings on the way."""
-    node: Any = data
-    for seg in segments[:-1]:
-        if isinstance(seg, str) and seg not in node:
-            node[seg] = {}
-        node = node[seg]
-    node[segments[-1]] = value
-
 
 # ----------------------------------------------------------------------------- criteria
-
-_OPS: dict[str, Callable[[float, float], bool]] = {
-    "<=": operator.le, ">=": operator.ge, "<": operator.lt, ">": operator.gt,
-    "==": operator.eq, "!=": operator.ne}
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_CRITERION = re.compile(r"^\s*(?:(abs)\(\s*([A-Za-z_][\w.\[\]]*)\s*\)|([A-Za-z_][\w.\[\]]*))"
-                        rf"\s*(<=|>=|==|!=|<|>)\s*({_NUMBER})\s*$")
-
-
-@dataclass(frozen=True)
-class Condition:
-    """``metric OP number`` or ``abs(metric) OP number`` on one flattened metric."""
-
-    expression: str
-    metric: str
-    op: str
-    threshold: float
-    absolute: bool = False
-
-    def __call__(self, metrics: Mapping[str, Any]) -> bool:
-        """True when the run's metric meets the condition; a missing, None or NaN metric
-        does not."""
-        value = metrics.get(self.metric)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return False
-        if math.isnan(value):
-            return False
-        return bool(_OPS[self.op](abs(value) if self.absolute else value, self.threshold))
-
-
-@dataclass(frozen=True)
-class Criterion:
-    """A named criterion: one :class:`Condition`, or several joined by ``and`` (all must
-    hold), e.g. ``vehicle_displacement_end_m < 0.1 and steady_vehicle_speed_mm_s < 0.5``."""
-
-    name: str
-    expression: str
-    conditions: tuple[Condition, ...]
-
-    def __call__(self, metrics: Mapping[str, Any]) -> bool:
-        return all(condition(metrics) for condition in self.conditions)
-
-    @property
-    def metrics(self) -> tuple[str, ...]:
-        """The metrics it reads, in order."""
-        return tuple(c.metric for c in self.conditions)
-
-
-def _current_metric(metric: str, threshold: float, where: str) -> tuple[str, float]:
-    """A metric named as before every summary key carried its unit (``peak_force_N``,
-    ``steady_vehicle_speed`` in m/s) as today's, with its threshold converted; warns."""
-    import warnings
-
-    from ..analysis.metrics import LEGACY_SUMMARY_KEYS
-
-    segments = metric.split(".")
-    for i, segment in enumerate(segments):
-        if segment in LEGACY_SUMMARY_KEYS and (i == 0 or segments[0] == "contacts"):
-            new, factor = LEGACY_SUMMARY_KEYS[segment]
-            segments[i] = new
-            renamed = ".".join(segments)
-            warnings.warn(f"{where}: metric {metric!r} is now {renamed!r}"
-                          f"{f' (x {factor:g})' if factor != 1.0 else ''}; the old name "
-                          "still reads, for one release.", DeprecationWarning, stacklevel=3)
-            return renamed, threshold * factor
-    return metric, threshold
-
-
-def parse_criterion(name: str, expression: str, where: str) -> Criterion:
-    """Parse ``"steady_force_error_max_n.z < 2"``, or conditions joined by ``and``; raise
-    ConfigError naming the part that does not parse."""
-    conditions = []
-    for part in re.split(r"\s+and\s+", expression.strip()):
-        m = _CRITERION.match(part)
-        if m is None:
-            raise ConfigError(f"{where}: criterion {expression!r} does not parse at {part!r}; "
-                              "expected 'METRIC OP NUMBER' or 'abs(METRIC) OP NUMBER' with OP "
-                              f"one of {list(_OPS)}, joined by 'and', e.g. "
-                              "'steady_force_error_max_n.z < 2'.")
-        absolute, m_abs, m_plain, op, number = m.groups()
-        metric, threshold = _current_metric(m_abs or m_plain, float(number), where)
-        conditions.append(Condition(part.strip(), metric, op, threshold,
-                                    absolute is not None))
-    return Criterion(name, expression.strip(), tuple(conditions))
 
 
 # ----------------------------------------------------------------------------- loading

@@ -42,7 +42,7 @@ def flatten_metrics(summary: Mapping | None, prefix: str = "") -> dict[str, Any]
 def build_rows(records: Iterable[Mapping], parameter_columns: list[str], criteria,
                metric_names: Iterable[str] = ()) -> tuple[list[str], list[dict[str, Any]]]:
     """Columns and rows, sorted by run index.  ``criteria`` are
-    :class:`~uvms_pin.campaign.spec.Criterion`; a failed run meets none."""
+    :class:`~uvms_pin.campaign.criteria.Criterion`; a failed run meets none."""
     records = sorted(records, key=lambda r: r["run"])
     metric_cols = list(dict.fromkeys(metric_names))
     flat = []

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import argparse
 
-from ..model.catalog import KINDS
+from ..model.catalog import KINDS, ModelEntry
 from .trim import DEFAULT_NET_BUOYANCY
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
-    from ..model.catalog import available_models, describe_models
+    from ..model.catalog import available_models
 
     for line in describe_models(available_models(args.kind)):
         print(line)
@@ -99,3 +99,17 @@ def add_compose_command(subparsers: argparse._SubParsersAction) -> argparse.Argu
 
 
 __all__ = ["add_compose_command", "add_models_command"]
+
+
+def describe_models(entries: tuple[ModelEntry, ...]) -> list[str]:
+    """The lines ``uvms-pin models`` prints: name, kind, dof, mass, volume, source."""
+    rows = [("name", "kind", "dof", "mass [kg]", "volume [m^3]", "source")]
+    for e in entries:
+        volume = f"{e.volume:.4g}"
+        if e.config_volume is not None:
+            volume += f" (config: {e.config_volume:.4g})"
+        source = e.source if e.config is None else f"{e.source}, {e.config.stem}.yaml"
+        rows.append((e.name, e.kind, str(e.dof), f"{e.mass:.4g}", volume, source))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip()
+            for r in rows]

@@ -17,7 +17,7 @@ equal BG = z_G - z_B when W = B): positive means the centre of gravity is below 
 of buoyancy and the vehicle rights itself.
 
 The items sit at 8 places in the vehicle's frame, the corners of its collision envelope
-(the axis-aligned box of its collision shapes, :func:`uvms_pin.model.catalog.collision_extent`):
+(the axis-aligned box of its collision shapes, :func:`uvms_pin.model.envelope.collision_extent`):
 lead at the 4 bottom corners, foam at the 4 top ones, each a sphere inset so that it stays
 inside the envelope.  A tenth of the envelope is taken as free for them
 (:data:`FREE_FRACTION`, assumed: open-frame ROVs carry their lead and foam inside the

@@ -25,7 +25,7 @@ from .tasks import (
     RollPitchRangeTask,
     Task,
 )
-from .tasks.task import positive_vector
+from .tasks.task_params import positive_vector
 
 if TYPE_CHECKING:
     from ..physics.state import State

@@ -19,12 +19,9 @@ Two sources are listed:
 * A *UVMS* is a marine model with movable joints (``uvms_paper``; example-robot-data's
   ``falcon_bravo7_*`` and ``bluevolta_bravo7_*``): it is a config's ``system.vehicle`` with
   no ``system.arm``; ``uvms-pin compose`` does not mount an arm on it.
-* An *arm* is one serial chain of at least 3 movable joints from its root link (fixed
-  joints anywhere), which may end in a gripper: a last chain joint named like a gripper
-  (``grip``, ``finger``, ``jaw``) and/or up to 3 branches ("fingers") of at most 3 movable
-  joints each, at the chain's last link.  Gripper joints are locked by default (at 0, or at
-  the limit nearest 0); the arm's dofs are the chain's other joints.  Flying arms (a drone
-  with an arm: ``borinot``, ``hextilt``) are excluded by name.
+* An *arm* passes the rule of :mod:`uvms_pin.model.arm_structure`: one serial chain of at
+  least 3 movable joints, which may end in a gripper (locked by default).  Flying arms (a
+  drone with an arm: ``borinot``, ``hextilt``) are excluded by name.
 * Legged robots, humanoids, hands and mobile manipulators branch at their root (legs,
   arms, fingers): they are neither, and are not listed.
 
@@ -40,7 +37,6 @@ a few seconds, cached in the process (nothing is written to disk).
 
 from __future__ import annotations
 
-import re
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -48,9 +44,8 @@ from functools import cache, lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ..errors import ConfigError, ModelError, close_matches
+from .arm_structure import MOVABLE_JOINTS, ArmStructure, arm_structure
 
 if TYPE_CHECKING:
     from .uvms_model import UvmsModel
@@ -59,7 +54,6 @@ VEHICLE, ARM, UVMS = "vehicle", "arm", "uvms"
 KINDS = (VEHICLE, ARM, UVMS)
 #: the fluid density of the volume estimates [kg/m^3] (a volume does not depend on it)
 _RHO = 1025.0
-_MOVABLE = ("revolute", "continuous", "prismatic")
 #: a joint limit beyond this [rad or m] is no limit (continuous joints)
 _UNBOUNDED = 1.0e3
 
@@ -77,15 +71,6 @@ _MARINE_FOLDERS = ("falcon_description", "bluevolta_description")
 #: example-robot-data folders of aerial robots: never a vehicle or an arm here
 _AERIAL_FOLDERS = ("borinot_description", "hector_description", "hextilt_description",
                    "iris_description")
-#: arm rule: at least this many chain joints; fingers: at most this many, this long
-MIN_ARM_JOINTS = 3
-MAX_FINGERS = 3
-MAX_FINGER_JOINTS = 3
-_GRIPPER_NAME = re.compile(r"grip|finger|jaw", re.IGNORECASE)
-#: the end-effector frame: the first pattern that a link past the arm's last joint matches
-_TOOL_PATTERNS = tuple(re.compile(p, re.IGNORECASE) for p in (
-    r"tcp", r"tool", r"grasp", r"end_?effector", r"eef", r"(^|_)ee(_|$)", r"tip",
-    r"contact", r"frame"))
 #: the prefix an arm's links and joints get by default (vehicle names never clash with it)
 ARM_PREFIX = "arm_"
 
@@ -167,118 +152,6 @@ class ModelEntry:
     defaults: PartDefaults = field(default_factory=lambda: PartDefaults("ned"))
 
 
-# ----------------------------------------------------------------------------- the rules
-
-
-@dataclass(frozen=True)
-class _Structure:
-    """What the rules read off a URDF's tree."""
-
-    kind: str | None                       # ARM, or None (not an arm)
-    locked: tuple[tuple[str, float], ...]  # gripper joints and their lock angles
-    end_effector: str | None               # the tool frame (URDF name)
-
-
-def _lock_angle(joint: ET.Element) -> float:
-    """0, or the joint's limit nearest 0 when 0 is outside its limits."""
-    limit = joint.find("limit")
-    if joint.get("type") == "continuous" or limit is None:
-        return 0.0
-    lower, upper = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
-    return min(max(0.0, lower), upper) if lower <= upper else 0.0
-
-
-def _structure(robot: ET.Element) -> _Structure:
-    """Apply the arm rule of the module docstring to a URDF tree."""
-    joints = robot.findall("joint")
-    children: dict[str, list[ET.Element]] = {}
-    child_links = set()
-    for joint in joints:
-        parent, child = joint.find("parent"), joint.find("child")
-        if parent is None or child is None:
-            return _Structure(None, (), None)
-        children.setdefault(parent.get("link"), []).append(joint)
-        child_links.add(child.get("link"))
-    roots = [link.get("name") for link in robot.findall("link")
-             if link.get("name") not in child_links and link.get("name") in children]
-    if len(roots) != 1:
-        return _Structure(None, (), None)
-
-    def movable_below(joint: ET.Element) -> list[ET.Element]:
-        out = [joint] if joint.get("type") in _MOVABLE else []
-        for sub in children.get(joint.find("child").get("link"), []):
-            out += movable_below(sub)
-        return out
-
-    # follow the links while exactly one branch holds movable joints
-    chain: list[ET.Element] = []
-    link, fingers = roots[0], []
-    while True:
-        active = [j for j in children.get(link, []) if movable_below(j)]
-        if len(active) != 1:
-            fingers = active
-            break
-        if active[0].get("type") in _MOVABLE:
-            chain.append(active[0])
-        link = active[0].find("child").get("link")
-    # the last chain joint is a gripper's when its name says so and the one before's
-    # does not (every joint of example-robot-data's finger_edu is named finger_...)
-    gripper = []
-    if len(chain) > 1 and _GRIPPER_NAME.search(chain[-1].get("name", "")) \
-            and not _GRIPPER_NAME.search(chain[-2].get("name", "")):
-        gripper.append(chain.pop())
-    if fingers:
-        if len(fingers) > MAX_FINGERS:
-            return _Structure(None, (), None)
-        for branch in fingers:
-            below = movable_below(branch)
-            if len(below) > MAX_FINGER_JOINTS or not _serial(branch, children):
-                return _Structure(None, (), None)
-            gripper += below
-    if len(chain) < MIN_ARM_JOINTS:
-        return _Structure(None, (), None)
-    locked = {j.get("name"): _lock_angle(j) for j in gripper}
-    for joint in joints:                      # a joint that mimics a locked one is locked
-        mimic = joint.find("mimic")
-        if mimic is not None and mimic.get("joint") in locked:
-            locked.setdefault(joint.get("name"), _lock_angle(joint))
-    tool = _tool_frame(chain[-1].find("child").get("link"), children, set(locked))
-    return _Structure(ARM, tuple(locked.items()), tool)
-
-
-def _serial(joint: ET.Element, children: dict[str, list[ET.Element]]) -> bool:
-    """Whether the movable joints at and below ``joint`` form one chain (no branching)."""
-    link = joint.find("child").get("link")
-    while True:
-        active = [j for j in children.get(link, [])
-                  if j.get("type") in _MOVABLE or children.get(j.find("child").get("link"))]
-        if not active:
-            return True
-        if len(active) > 1:
-            return False
-        link = active[0].find("child").get("link")
-
-
-def _tool_frame(last: str, children: dict[str, list[ET.Element]], locked: set[str]) -> str:
-    """The end-effector frame: among the links fixed (or locked) to the arm's last link,
-    the first that matches a tool pattern (``_TOOL_PATTERNS`` in order), else the deepest."""
-    reached: list[tuple[int, str]] = [(0, last)]
-    frontier = [(0, last)]
-    while frontier:
-        depth, link = frontier.pop(0)
-        for joint in children.get(link, []):
-            if joint.get("type") == "fixed" or joint.get("name") in locked:
-                item = (depth + 1, joint.find("child").get("link"))
-                reached.append(item)
-                frontier.append(item)
-    names = [name for _, name in reached]
-    for pattern in _TOOL_PATTERNS:
-        for name in names:
-            if pattern.search(name):
-                return name
-    return max(reached, key=lambda item: item[0])[1]
-
-
 # ----------------------------------------------------------------------------- the scan
 
 
@@ -309,7 +182,7 @@ def _erd_files() -> list[tuple[Path, str]]:
             for path in sorted((share / "robots").rglob("*.urdf"))]
 
 
-def _load(urdf: Path, defaults: PartDefaults) -> UvmsModel | None:
+def load_part(urdf: Path, defaults: PartDefaults) -> UvmsModel | None:
     """The part alone as a UVMS model (free flyer, NED root), or None if it does not load."""
     from .composition import ROOT_LINK, PartSpec, compose_urdf
     from .uvms_model import build_model
@@ -325,7 +198,7 @@ def _load(urdf: Path, defaults: PartDefaults) -> UvmsModel | None:
             return None
 
 
-def _shipped_defaults(name: str, structure: _Structure) -> PartDefaults:
+def _shipped_defaults(name: str, structure: ArmStructure) -> PartDefaults:
     """A shipped arm's defaults: the rules', with the prefix and armature of the shipped
     config that mounts it (reach_alpha5: bluerov2_alpha5_hover.yaml)."""
     from ..config.files import read_yaml
@@ -343,7 +216,7 @@ def _shipped_defaults(name: str, structure: _Structure) -> PartDefaults:
 
 def _found(name: str, kind: str, urdf: Path, uri: str, source: str, defaults: PartDefaults,
            config: Path | None) -> _Found | None:
-    uvms = _load(urdf, defaults)
+    uvms = load_part(urdf, defaults)
     if uvms is None:
         return None
     try:    # a link with collision shapes is a hydrodynamic body: its frame must be one
@@ -373,7 +246,7 @@ def _scan() -> dict[str, _Found]:
         path = urdf_dir() / f"{name}.urdf"
         if not path.is_file():
             continue
-        structure = _structure(ET.parse(path).getroot())
+        structure = arm_structure(ET.parse(path).getroot())
         if kind == ARM:
             defaults = _shipped_defaults(name, structure)
         else:
@@ -394,13 +267,13 @@ def _scan() -> dict[str, _Found]:
             robot = ET.parse(path).getroot()
         except ET.ParseError:
             continue
-        structure = _structure(robot)
-        movable = any(j.get("type") in _MOVABLE for j in robot.iter("joint"))
+        structure = arm_structure(robot)
+        movable = any(j.get("type") in MOVABLE_JOINTS for j in robot.iter("joint"))
         if folder in _MARINE_FOLDERS:
             kind = UVMS if movable else VEHICLE
             defaults = PartDefaults("ros", locked_joints=structure.locked,
                                     end_effector=structure.end_effector if movable else None)
-        elif structure.kind == ARM:
+        elif structure.is_arm:
             kind = ARM
             defaults = PartDefaults("ros", ARM_PREFIX, structure.locked,
                                     structure.end_effector)
@@ -512,38 +385,6 @@ def available_models(kind: str | None = None) -> tuple[ModelEntry, ...]:
     return tuple(sorted(entries, key=lambda e: (KINDS.index(e.kind), e.name)))
 
 
-def collision_extent(entry: ModelEntry) -> tuple[np.ndarray, np.ndarray]:
-    """(lo, hi) corners [m] of the axis-aligned box that holds every collision shape of the
-    model, in the NED body frame of the model mounted as a vehicle (a ROS model turned by
-    R_x(pi)), its joints at zero (:func:`uvms_pin.model.hydro_estimates.shapes_extent` per link).
-
-    Raises:
-        ConfigError: the model has no collision shape.
-    """
-    import pinocchio as pin
-
-    from .hydro_estimates import collision_shapes, shapes_extent
-
-    uvms = _load(entry.urdf, entry.defaults)
-    model = uvms.model
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for link in ET.fromstring(uvms.urdf_xml).findall("link"):
-        extent = shapes_extent(collision_shapes(link))
-        if extent is None or not model.existFrame(link.get("name")):
-            continue
-        placement = data.oMf[model.getFrameId(link.get("name"))]
-        centre = placement.act(extent[0])
-        half = np.abs(placement.rotation) @ extent[1]
-        lo, hi = np.minimum(lo, centre - half), np.maximum(hi, centre + half)
-    if not np.all(np.isfinite(lo)):
-        raise ConfigError(f"model {entry.name!r} ({entry.urdf}) has no collision shape; "
-                          "expected <collision> boxes, cylinders, spheres or meshes, from "
-                          "which its envelope and its hydrodynamics are estimated.")
-    return lo, hi
-
-
 def mid_range_pose(entry: ModelEntry) -> tuple[float, ...]:
     """A reachable pose of an arm [rad]: the middle of each joint's range, 0 for an
     unbounded joint (clear of the limits, whatever the arm)."""
@@ -551,21 +392,7 @@ def mid_range_pose(entry: ModelEntry) -> tuple[float, ...]:
                  for lim in entry.joint_limits)
 
 
-def describe_models(entries: tuple[ModelEntry, ...]) -> list[str]:
-    """The lines ``uvms-pin models`` prints: name, kind, dof, mass, volume, source."""
-    rows = [("name", "kind", "dof", "mass [kg]", "volume [m^3]", "source")]
-    for e in entries:
-        volume = f"{e.volume:.4g}"
-        if e.config_volume is not None:
-            volume += f" (config: {e.config_volume:.4g})"
-        source = e.source if e.config is None else f"{e.source}, {e.config.stem}.yaml"
-        rows.append((e.name, e.kind, str(e.dof), f"{e.mass:.4g}", volume, source))
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    return ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip()
-            for r in rows]
-
-
 __all__ = ["ARM", "KINDS", "UVMS", "VEHICLE", "ModelEntry", "PartDefaults",
-           "available_models", "collision_extent", "describe_models", "mid_range_pose",
+           "available_models", "load_part", "mid_range_pose",
            "model_entry", "model_names", "part_defaults", "resolve_model"]
 

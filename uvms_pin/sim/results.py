@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 import zipfile
@@ -11,10 +12,17 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ResultFileError
+from ..physics import kinematics as kin
+
+if TYPE_CHECKING:
+    from ..config import SimulationConfig
+    from ..physics.actuators import Actuators
+    from .system import System
 
 
 @dataclass
@@ -166,3 +174,42 @@ def write_atomic_text(path: str | Path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return Path(path)
+
+
+def result_from_records(system: System, cfg: SimulationConfig, control_period: float,
+                        arrays: dict[str, np.ndarray], telemetry: dict[str, np.ndarray],
+                        n: int, wall: float, duration: float,
+                        saturated_time: float, saturated_fraction: float,
+                        actuators: Actuators) -> Result:
+    """The :class:`Result` of ``n`` records: the recorded ``arrays``, those derived from
+    them (eta with unwrapped angles, eq. 1; q, nu, qdot), the controller's ``telemetry``,
+    and the run's meta: names, limits, periods, saturation and speed."""
+    eta = np.zeros((n, 6))
+    for i in range(n):
+        eta[i] = kin.pin_q_to_paper(arrays["q_pin"][i])[0]
+    eta[:, 3:] = np.unwrap(eta[:, 3:], axis=0)
+    arrays["eta"] = eta
+    arrays["q"] = arrays["q_pin"][:, 7:].copy()
+    arrays["nu"] = arrays["v"][:, :6].copy()
+    arrays["qdot"] = arrays["v"][:, 6:].copy()
+    arrays.update(telemetry)
+    meta = {
+        "planes": list(system.contacts.names),
+        "thrusters": [t.name for t in system.config.system.actuators.thrusters],
+        # [N] each thruster's limits along +direction and -direction (its model's, capped
+        # by the config's), and the model and command unit of each
+        "thrust_limits": {"forward": actuators.max_thrust.tolist(),
+                          "reverse": actuators.max_reverse_thrust.tolist()},
+        "thruster_models": [t.model for t in system.config.system.actuators.thrusters],
+        "joints": list(system.uvms.joint_names), "dt": cfg.dt,
+        "control_period": control_period,
+        # [s] simulated time with the thrust command scaled down to the thrusters' limits,
+        # counted step by step (the records sample the flag at the record rate)
+        "thruster_saturation_time_s": saturated_time,
+        "thruster_saturation_fraction": saturated_fraction,   # of the steps taken
+        "integrator": cfg.integrator, "wall_time_s": wall,
+        "real_time_factor": duration / wall if wall > 0 else math.inf,
+        "name": system.config.name,
+        "config_dir": system.config.base_dir,
+    }
+    return Result(arrays, dict(system.config.raw or {}), meta)

@@ -32,16 +32,16 @@ from .recorder import (
     Channels,
     TelemetryChannels,
     record_bytes,
-    record_width,
     run_channels,
     source_reader,
 )
-from .results import Result
+from .results import Result, result_from_records
 from .run_data import RunData
+from .run_size import check_record_bytes, run_size
 from .stability import check_contact_stability
 from .system import System
 
-__all__ = ["Controller", "Measurement", "OpenLoop", "Run", "Simulator", "result_width",
+__all__ = ["Controller", "Measurement", "OpenLoop", "Run", "Simulator",
            "simulate", "steps_per_period"]
 
 
@@ -170,44 +170,6 @@ class Simulator:
 #: the runtime instability check: |zeta| growing GROWTH_FACTOR times within GROWTH_WINDOW
 #: steps, sampled every GROWTH_EVERY steps
 GROWTH_FACTOR, GROWTH_WINDOW, GROWTH_EVERY = 100.0, 100, 10
-#: the largest run accepted: physics steps, and bytes of records
-MAX_STEPS, MAX_RECORD_BYTES = 100_000_000, 4 * 2**30
-
-
-def _run_size(simulator: Simulator, duration: float) -> tuple[int, int]:
-    """(steps, records) of a run of ``duration``, refused when absurd or too big.
-
-    Raises:
-        ConfigError: a duration that is negative or not finite; a run beyond MAX_STEPS
-            steps or MAX_RECORD_BYTES of records, with what it would cost.
-    """
-    cfg, name = simulator.config, config_label(simulator.system.config)
-    if not (math.isfinite(duration) and duration >= 0):
-        raise ConfigError(f"{name}: run duration {duration!r}; expected a finite number of "
-                          "seconds >= 0.")
-    n_steps = round(duration / cfg.dt)
-    if n_steps > MAX_STEPS:
-        raise ConfigError(
-            f"{name}: simulation.duration = {duration:g} s at simulation.dt = {cfg.dt:g} s is "
-            f"{n_steps:.3g} steps, about {n_steps * 4e-5 / 3600:.3g} h at 40 us a step; the "
-            f"limit is {MAX_STEPS:.0e} steps. Use a larger dt or a shorter duration.")
-    n_records = n_steps // simulator.record_every + 1
-    _check_record_bytes(simulator, duration, n_records,
-                        record_bytes(simulator.system, n_records))
-    return n_steps, n_records
-
-
-def _check_record_bytes(simulator: Simulator, duration: float, n_records: int,
-                        nbytes: int, what: str = "") -> None:
-    """Raises ConfigError when ``nbytes`` of records exceed MAX_RECORD_BYTES."""
-    if nbytes <= MAX_RECORD_BYTES:
-        return
-    cfg = simulator.config
-    raise ConfigError(
-        f"{config_label(simulator.system.config)}: simulation.duration = {duration:g} s "
-        f"recorded at simulation.record_rate_hz = {cfg.record_rate_hz:g} is {n_records:.3g} "
-        f"records{what}, about {nbytes / 2**30:.3g} GiB (limit "
-        f"{MAX_RECORD_BYTES / 2**30:g} GiB). Record less often or simulate less.")
 
 
 class Run:
@@ -223,7 +185,7 @@ class Run:
         system, cfg = simulator.system, simulator.config
         self.system, self.config = system, cfg
         self.controller = simulator.controller
-        self.n_steps, self.n_records = _run_size(simulator, duration)
+        self.n_steps, self.n_records = run_size(system, cfg, simulator.record_every, duration)
         check_contact_stability(system, state, cfg.dt)
         self.data = data = RunData.create(system, cfg)
         self.dt = cfg.dt
@@ -359,9 +321,9 @@ class Run:
         """The size guard once the first record fixes the telemetry's channels."""
         width = sum(int(np.size(value)) for value in signals.values())
         n = self.n_records
-        _check_record_bytes(self.simulator, self.duration, n,
-                            record_bytes(self.system, n) + n * width * 8,
-                            " with the controller's telemetry")
+        check_record_bytes(self.system, self.simulator.config, self.duration, n,
+                           record_bytes(self.system, n) + n * width * 8,
+                           " with the controller's telemetry")
 
     def _check(self, v: np.ndarray, t: float) -> None:
         limit = self.config.divergence_speed
@@ -408,51 +370,10 @@ class Run:
         n = self.k_record
         arrays = {"t": self.times[:n].copy(), **self.channels.arrays(n)}
         telemetry = {} if self.telemetry is None else self.telemetry.arrays(n)
-        return _result(self.simulator, arrays, telemetry, n, self.wall_time, self.duration,
-                       self.saturated_steps * self.dt, self.saturated_steps / max(self.k, 1),
-                       self.data.actuators)
-
-
-def result_width(system: System) -> int:
-    """Floats per record in a Result: the recorded channels and time
-    (:func:`~uvms_pin.sim.recorder.record_width`) and the arrays :func:`_result` derives from
-    them (eta 6, q n, nu 6, qdot n), telemetry aside."""
-    return record_width(system) + 6 + (system.model.nq - 7) + 6 + (system.nv - 6)
-
-
-def _result(simulator: Simulator, arrays: dict, telemetry: dict, n: int, wall: float,
-            duration: float, saturated_time: float, saturated_fraction: float,
-            actuators) -> Result:
-    system = simulator.system
-    eta = np.zeros((n, 6))
-    for i in range(n):
-        eta[i] = kin.pin_q_to_paper(arrays["q_pin"][i])[0]
-    eta[:, 3:] = np.unwrap(eta[:, 3:], axis=0)
-    arrays["eta"] = eta
-    arrays["q"] = arrays["q_pin"][:, 7:].copy()
-    arrays["nu"] = arrays["v"][:, :6].copy()
-    arrays["qdot"] = arrays["v"][:, 6:].copy()
-    arrays.update(telemetry)
-    meta = {
-        "planes": list(system.contacts.names),
-        "thrusters": [t.name for t in system.config.system.actuators.thrusters],
-        # [N] each thruster's limits along +direction and -direction (its model's, capped
-        # by the config's), and the model and command unit of each
-        "thrust_limits": {"forward": actuators.max_thrust.tolist(),
-                          "reverse": actuators.max_reverse_thrust.tolist()},
-        "thruster_models": [t.model for t in system.config.system.actuators.thrusters],
-        "joints": list(system.uvms.joint_names), "dt": simulator.config.dt,
-        "control_period": simulator.control_period,
-        # [s] simulated time with the thrust command scaled down to the thrusters' limits,
-        # counted step by step (the records sample the flag at the record rate)
-        "thruster_saturation_time_s": saturated_time,
-        "thruster_saturation_fraction": saturated_fraction,   # of the steps taken
-        "integrator": simulator.config.integrator, "wall_time_s": wall,
-        "real_time_factor": duration / wall if wall > 0 else math.inf,
-        "name": system.config.name,
-        "config_dir": system.config.base_dir,
-    }
-    return Result(arrays, dict(system.config.raw or {}), meta)
+        return result_from_records(
+            self.system, self.config, self.simulator.control_period, arrays, telemetry, n,
+            self.wall_time, self.duration, self.saturated_steps * self.dt,
+            self.saturated_steps / max(self.k, 1), self.data.actuators)
 
 
 def _progress(total: int, enabled: bool):

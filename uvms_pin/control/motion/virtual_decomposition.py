@@ -11,17 +11,14 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import pinocchio as pin
 
-from ...errors import close_matches
 from ...physics.hydrodynamics import cross_rows
 from ...physics.pinocchio_views import Stacked
 from ..base import MotionController, MotionReference, register_motion_controller
 from .attitude import AttitudeError
-from .gains import _check_gain, _fail, per_body, perturbation_factors, skew_rows
+from .gains import _check_gain, _fail, per_body, skew_rows
 from .regressors import (
     _SYM_BASIS,
     FULL_COLUMNS,
-    FULL_SIZE,
-    QUADRATIC_GROUP,
     _FullScratch,
     _VdScratch,
     full_parameters,
@@ -29,11 +26,10 @@ from .regressors import (
 from .restoring import (
     _NET_MOMENT,
     _NET_WEIGHT,
-    RESTORING_COLUMNS,
-    RESTORING_SIZE,
     _check_tree,
     restoring_parameters,
 )
+from .vd_estimates import adaptation_gains, estimate_bounds, initial_estimates
 
 if TYPE_CHECKING:
     from ...physics.state import State
@@ -137,9 +133,10 @@ class VirtualDecompositionController(MotionController):
             theta, quad = restoring_parameters(system), np.zeros((0, 6))
             self.link_body, self.X_link = np.zeros(0, dtype=int), np.zeros((0, 6, 6))
         self.theta_true, self.quad_true = theta, quad
-        self.theta0, self.quad0 = self._initial_estimates(system)
-        self.gain_theta, self.gain_quad = self._adaptation_gains()
-        self.lo, self.hi, self.lo_q, self.hi_q = self._bounds()
+        self.theta0, self.quad0 = initial_estimates(system, name, p, theta, quad, self.full)
+        self.gain_theta, self.gain_quad = adaptation_gains(name, p, nb, self.full, quad.shape)
+        self.lo, self.hi, self.lo_q, self.hi_q = estimate_bounds(
+            name, p.estimate_bound, self.theta0, self.quad0, self.full)
         self.theta_hat = self.theta0.copy()
         self.quad_hat = self.quad0.copy()
         # --------------------------------------------------------------- kinematics views
@@ -187,78 +184,6 @@ class VirtualDecompositionController(MotionController):
             self.a_req = np.zeros((nb, 6))    # a_r,i = vdot_d,i + Lambda_i e_i_dot
             self.e_dot = np.zeros((nb, 6))    # e_i_dot (eq. 22)
             self._full_scratch = _FullScratch.zeros(nb, nh)
-
-    # ------------------------------------------------------------------ setup helpers
-    def _initial_estimates(self, system: System) -> tuple[np.ndarray, np.ndarray]:
-        """theta_hat(0): the truth times the factors (see the class docstring)."""
-        p, theta, quad = self.params, self.theta_true, self.quad_true
-        n_par = theta.size + quad.size
-        if p.initial_factors or not self.full:
-            f = perturbation_factors(self.name, n_par, p.initial_error, p.seed,
-                                     p.initial_factors, "initial_factors", "initial_error")
-            return (theta * f[:theta.size].reshape(theta.shape),
-                    quad * f[theta.size:].reshape(quad.shape))
-        # full: the restoring combination carries the restoring regressor's error (same
-        # draw), the inertial and hydrodynamic parameters their own; B_hat and (B r_b)_hat
-        # follow from W_hat - (W - B)_hat and (W r_g)_hat - (W r_g - B r_b)_hat.
-        restoring = restoring_parameters(system)
-        n_rest = restoring.size
-        f = perturbation_factors(self.name, n_rest + n_par, p.initial_error, p.seed, (),
-                                 "initial_factors", "initial_error")
-        restoring *= f[:n_rest].reshape(restoring.shape)
-        f = f[n_rest:]
-        theta0 = theta * f[:theta.size].reshape(theta.shape)
-        columns, g = FULL_COLUMNS, self.gravity
-        theta0[:, columns["buoyancy"]] = (g * theta0[:, columns["mass"]]
-                                          - restoring[:, _NET_WEIGHT])
-        theta0[:, columns["buoyancy_moment"]] = (g * theta0[:, columns["first_moment"]]
-                                                 - restoring[:, _NET_MOMENT])
-        return theta0, quad * f[theta.size:].reshape(quad.shape)
-
-    def _adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:
-        p, name, nb = self.params, self.name, self.nb
-        g_force = per_body(name, "adaptation_force", p.adaptation_force, nb, True)[:, None]
-        g_moment = per_body(name, "adaptation_moment", p.adaptation_moment, nb, True)[:, None]
-        if not self.full:
-            if p.adaptation_full:
-                raise _fail(name, "adaptation_full", "only used with regressor: full.")
-            gains = np.zeros((nb, RESTORING_SIZE))
-            gains[:, _NET_WEIGHT] = g_force
-            gains[:, _NET_MOMENT] = g_moment
-            return gains, np.zeros((0, QUADRATIC_GROUP[1]))
-        known = [*FULL_COLUMNS, QUADRATIC_GROUP[0]]
-        for key, val in p.adaptation_full.items():
-            if key not in known:
-                raise _fail(name, f"adaptation_full.{key}", f"unknown group. Known: {known}."
-                            f"{close_matches(key, known)}")
-            if not (math.isfinite(val) and val >= 0.0):
-                raise _fail(name, f"adaptation_full.{key}", f"{val}; expected >= 0.")
-        gains = np.zeros((nb, FULL_SIZE))
-        for group, columns in FULL_COLUMNS.items():
-            if group in p.adaptation_full:
-                gains[:, columns] = p.adaptation_full[group]
-            elif group == "buoyancy":
-                gains[:, columns] = g_force
-            elif group == "buoyancy_moment":
-                gains[:, columns] = g_moment
-        quad = np.full(self.quad_true.shape,
-                       float(p.adaptation_full.get(QUADRATIC_GROUP[0], 0.0)))
-        return gains, quad
-
-    def _bounds(self) -> tuple[np.ndarray, ...]:
-        beta = self.params.estimate_bound
-        if beta is None:
-            inf = np.full(self.theta0.shape, np.inf)
-            infq = np.full(self.quad0.shape, np.inf)
-            return -inf, inf, -infq, infq
-        if not (math.isfinite(beta) and beta >= 0.0):
-            raise _fail(self.name, "estimate_bound", f"{beta}; expected >= 0 or null.")
-        scale = np.zeros(self.theta0.shape)
-        for columns in (FULL_COLUMNS if self.full else RESTORING_COLUMNS).values():
-            scale[:, columns] = np.abs(self.theta0[:, columns]).max(axis=1, keepdims=True)
-        scale_q = np.abs(self.quad0).max(axis=1, keepdims=True) * np.ones((1, 6))
-        return (self.theta0 - beta * scale, self.theta0 + beta * scale,
-                self.quad0 - beta * scale_q, self.quad0 + beta * scale_q)
 
     # ------------------------------------------------------------------ run
     @property

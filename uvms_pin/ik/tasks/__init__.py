@@ -1,7 +1,8 @@
 """IK tasks (Section 3.3, 3.7), one module per family, registered by config name.
 
-* :mod:`.task`: the bases :class:`Task` (equality, the bracket of eq. 15) and
-  :class:`RangeTask` (set-based), and the validators they share;
+* :mod:`.task`: the base :class:`Task` (equality, the bracket of eq. 15);
+* :mod:`.range_task`: the base :class:`RangeTask` (set-based, Section 3.7);
+* :mod:`.task_params`: the parameter checks both share;
 * :mod:`.position_task`: frame, end-effector (x_p, eq. 5) and vehicle position;
 * :mod:`.orientation_task`: frame orientation (eq. 18/22), vehicle attitude, roll and pitch
   (x_s), yaw, and their range versions;
@@ -22,7 +23,9 @@ from .orientation_task import (
     VehicleYawTask,
 )
 from .position_task import EndEffectorPositionTask, FramePositionTask, VehiclePositionTask
-from .task import INF, ONE_DEG, TEN_DEG, RangeTask, Task, params_keywords
+from .range_task import RangeTask
+from .task import Task
+from .task_params import INF, ONE_DEG, TEN_DEG, params_keywords
 from .task_registry import IK_TASK_GROUP, ik_tasks, make_task, refresh_ik_tasks, register_task
 
 __all__ = [

@@ -16,7 +16,9 @@ import numpy as np
 
 from ...errors import ConfigError
 from ..frame_cache import Kinematics
-from .task import INF, PerAxis, RangeTask, Task, finite_vector, params_keywords, positive_vector
+from .range_task import RangeTask
+from .task import Task
+from .task_params import INF, PerAxis, finite_vector, params_keywords, positive_vector
 from .task_registry import register_task
 
 if TYPE_CHECKING:

@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from ...errors import ConfigError
 from ..frame_cache import Kinematics
-from .task import RangeTask
+from .range_task import RangeTask
 from .task_registry import register_task
 
 _LWA = pin.LOCAL_WORLD_ALIGNED

@@ -12,14 +12,14 @@ import numpy as np
 from ...errors import ConfigError
 from ...physics import kinematics as kin_mod
 from ..frame_cache import Kinematics
-from .task import (
+from .range_task import RangeTask
+from .task import Task
+from .task_params import (
     TEN_DEG,
     Axes,
     Matrix3,
     PerAxis,
     Quaternion,
-    RangeTask,
-    Task,
     Vec3,
     finite_vector,
     wrap_angle,

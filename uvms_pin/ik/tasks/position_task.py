@@ -10,7 +10,8 @@ import numpy as np
 
 from ...errors import ConfigError
 from ..frame_cache import Kinematics
-from .task import Axes, Matrix3, PerAxis, Task, Vec3, finite_vector
+from .task import Task
+from .task_params import Axes, Matrix3, PerAxis, Vec3, finite_vector
 from .task_registry import register_task
 
 
