@@ -1,6 +1,6 @@
 # The BlueROV2 Heavy alone: the published model of von Benzon et al. (2022, J. Mar. Sci.
 # Eng. 10(12), 1898, Table A1) with 8 T200 thrusters at their published places, driven
-# open loop at full forward thrust.  The model checks of tests/test_bluerov2.py start here;
+# open loop at full forward thrust.  The model checks of tests/case_study/test_bluerov2.py start here;
 # configs/bluerov2_alpha5_*.yaml add the Reach Alpha 5.  "paper" below is von Benzon et al.;
 # every number's source is in urdf/README.md.
 name: bluerov2_heavy
@@ -57,6 +57,6 @@ simulation:
   control_rate_hz: 200.0
   record_rate_hz: 100.0
 open_loop:                                 # thrusters off.  Full surge needs heading
-  vehicle_wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # control: see tests/test_bluerov2.py
+  vehicle_wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # control: see tests/case_study/test_bluerov2.py
 goals:                                     # it rights itself (3.7 s period, damped)
   attitude_within: {limit_deg: 2.5, after_s: 10.0}   # from 10 deg: 2.2 deg after 10 s

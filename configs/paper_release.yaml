@@ -41,5 +41,5 @@ open_loop:
   start: 10.0
   stop: 15.0
 # An uncontrolled release: no mission to succeed at.  What it shows (the restoring forces
-# pitch it to 35 deg under the arm's weight; the surge) is checked by tests/test_dynamics.py.
+# pitch it to 35 deg under the arm's weight; the surge) is checked by tests/physics/test_dynamics.py.
 goals: {}

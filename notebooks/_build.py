@@ -2,7 +2,7 @@
 
 The notebooks are generated so that they stay small, reviewable and free of outputs; edit
 the cells here and run this script again (cell ids are stable, so diffs stay small).
-Each notebook reads ``UVMS_PIN_NOTEBOOK_SHORT``: set to 1 (as ``tests/test_notebooks.py``
+Each notebook reads ``UVMS_PIN_NOTEBOOK_SHORT``: set to 1 (as ``tests/house/test_notebooks.py``
 does) it runs a few simulated seconds instead of the paper's 20 s.
 """
 

@@ -1,4 +1,4 @@
-"""The row types of tests/test_bad_input.py (issue 15): one row per bad input."""
+"""The row types of tests/bad_input/test_bad_input.py (issue 15): one row per bad input."""
 
 from __future__ import annotations
 

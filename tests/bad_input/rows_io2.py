@@ -3,7 +3,7 @@ controllers' outputs and results with NaN.  Each case has a variant beside it.
 
 The cases that are accepted (NumPy values, a folder named like a shipped config, a closed
 stdout) and those that need real processes (concurrent nested outputs, Ctrl-C at start-up)
-are in tests/test_bad_input_io2.py.
+are in tests/bad_input/test_bad_input_io2.py.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ with no mass or no hydrodynamic body, armature.  Each case has a variant beside 
 
 ``ROWS`` (refused configs) and ``API_ROWS`` run as the first table's rows do;
 ``WARN_ROWS`` are configs that load, check and run, with a warning naming the culprit
-(tests/test_bad_input_model2.py runs them through the API and ``uvms-pin check``).
+(tests/bad_input/test_bad_input_model2.py runs them through the API and ``uvms-pin check``).
 URDF faults point ``system.vehicle.urdf`` at a small file in tests/fixtures/.
 """
 

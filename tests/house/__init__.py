@@ -1,0 +1,1 @@
+"""The house itself: import rules, old paths, packaging, style, benchmarks and notebooks."""

@@ -1,0 +1,1 @@
+"""Tests of uvms_pin.sim."""
