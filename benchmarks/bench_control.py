@@ -73,8 +73,8 @@ def step_cases(run: Run, m: Measurement) -> dict[str, Callable[[], object]]:
     tau_applied = run.data.actuators.applied.copy()
     current = run.data.current.velocity
 
-    state = State(m.q_pin, m.v, m.t)
-    J_pos = pin.computeFrameJacobian(loop.model, loop.data, m.q_pin, system.end_effector_frame,
+    J_pos = pin.computeFrameJacobian(loop.model, loop.model.createData(), m.q_pin,
+                                     system.end_effector_frame,
                                      pin.LOCAL_WORLD_ALIGNED)[:3].copy()
     x_dot = J_pos @ m.v
     reference = MotionReference(loop.q_r.copy(), loop.zeta_r.copy(), loop.zeta_r_dot.copy())
@@ -100,7 +100,8 @@ def step_cases(run: Run, m: Measurement) -> dict[str, Callable[[], object]]:
         "evaluation": lambda: dyn.evaluate(q, v, tau_applied, current),
         "physics": lambda: integrator.step(q, v, dt),
         "control": control_step,
-        "ik": lambda: loop.ik.solve(state),
+        # a new State per call: the same one would reuse its kinematics (Kinematics.update)
+        "ik": lambda: loop.ik.solve(State(m.q_pin, m.v, m.t)),
         "daqp": loop.ik._daqp_call,  # the problem the last solve loaded
         "force": lambda: loop.force.compute(m, J_pos, x_dot, loop.f_desired, loop.period),
         "motion": lambda: loop.motion.compute(m, reference, loop.period),

@@ -120,7 +120,8 @@ def _table(title, system, state, weights, levels, n, warmup) -> None:
     for label, solve in cases:
         res = solve(state)
         err = float(np.max(np.abs(res.zeta_d - ref)))
-        t = _time(lambda s=solve: s(state), n, warmup)
+        # a new State per call, as in a run (the same one would reuse its kinematics)
+        t = _time(lambda s=solve: s(type(state)(state.q_pin, state.v, state.t)), n, warmup)
         rows.append((label, t, f"{err:.1e}"))
     pink_solve = _pink_case(system, state)
     if pink_solve is not None:

@@ -7,7 +7,9 @@ redesign that must not change behaviour; not a timing.)
 Each side runs each config in a fresh process of its own checkout (``Simulator.run`` for
 ``--duration`` seconds, or the config's own with ``--duration 0``) and saves its arrays;
 then every array both sides record is compared: bitwise, or within ``--rtol`` of the
-largest value of that array when given.  Exit 1 when any differs, naming the array.
+largest value of that array (plus ``--atol``, for arrays that are round-off noise in exact
+arithmetic, such as the IK residuals of a met level) when given.  Exit 1 when any differs,
+naming the array.
 """
 
 from __future__ import annotations
@@ -46,21 +48,22 @@ def _run(checkout: Path, config: str, duration: float, out: Path) -> None:
         raise SystemExit(f"{checkout}: {config} failed:\n{proc.stderr[-2000:]}")
 
 
-def compare(a: Path, b: Path, rtol: float) -> list[str]:
-    """The arrays of ``a`` and ``b`` that differ (bitwise, or beyond rtol of their max)."""
+def compare(a: Path, b: Path, rtol: float, atol: float = 0.0) -> list[str]:
+    """The arrays of ``a`` and ``b`` that differ (bitwise, or beyond rtol of their max plus
+    atol)."""
     before, after = np.load(a), np.load(b)
     out = []
     for name in sorted(set(before.files) & set(after.files)):
         x, y = before[name], after[name]
         if x.shape != y.shape:
             out.append(f"{name}: shape {x.shape} -> {y.shape}")
-        elif rtol == 0.0 and not np.array_equal(x, y, equal_nan=True):
+        elif rtol == 0.0 and atol == 0.0 and not np.array_equal(x, y, equal_nan=True):
             out.append(f"{name}: max |diff| {np.nanmax(np.abs(x - y)):.3g}")
-        elif rtol > 0.0:
+        elif rtol > 0.0 or atol > 0.0:
             scale = max(float(np.nanmax(np.abs(x))) if x.size else 0.0, 1e-300)
             diff = float(np.nanmax(np.abs(x - y))) if x.size else 0.0
-            if diff > rtol * scale:
-                out.append(f"{name}: max |diff| {diff:.3g} > {rtol:g} x {scale:.3g}")
+            if diff > rtol * scale + atol:
+                out.append(f"{name}: max |diff| {diff:.3g} > {rtol:g} x {scale:.3g} + {atol:g}")
     for name in sorted(set(before.files) ^ set(after.files)):
         out.append(f"{name}: only {'before' if name in before.files else 'after'}")
     return out
@@ -74,6 +77,8 @@ def main() -> int:
                         help="seconds simulated per config (0: the config's own)")
     parser.add_argument("--rtol", type=float, default=0.0,
                         help="0: bitwise; else relative to each array's largest value")
+    parser.add_argument("--atol", type=float, default=0.0,
+                        help="an absolute floor added to the rtol bound (e.g. 1e-15)")
     args = parser.parse_args()
     failed = 0
     with tempfile.TemporaryDirectory() as tmp:
@@ -81,7 +86,7 @@ def main() -> int:
             a, b = Path(tmp) / f"{config}_before.npz", Path(tmp) / f"{config}_after.npz"
             _run(args.baseline.resolve(), config, args.duration, a)
             _run(ROOT, config, args.duration, b)
-            diffs = compare(a, b, args.rtol)
+            diffs = compare(a, b, args.rtol, args.atol)
             print(f"{config}: {'same' if not diffs else 'DIFFERS'}")
             for line in diffs:
                 print(f"  {line}")

@@ -18,7 +18,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "benchmarks"
 BENCHMARKS = ("bench_physics", "bench_control", "bench_ik", "bench_motion", "bench_scaling",
-              "bench_mujoco", "bench_figures", "bench_outputs", "bench_bluerov2_push")
+              "bench_mujoco", "bench_figures", "bench_outputs", "bench_bluerov2_push",
+              "bench_budget")
 TABLE = re.compile(r"^\|.*\|.*\|\s*$|median us", re.MULTILINE)
 
 

@@ -79,7 +79,6 @@ class ControlLoop(Controller):
         self.period = math.nan                  # set by reset(), from the Simulator
         nv, nq = system.nv, system.model.nq
         self.model = system.model
-        self.data = system.model.createData()
         self.q_r = np.zeros(nq)
         self.zeta_r = np.zeros(nv)
         self.zeta_r_prev = np.zeros(nv)
@@ -158,10 +157,9 @@ class ControlLoop(Controller):
 
     def __call__(self, measurement) -> np.ndarray:
         state = State(measurement.q_pin, measurement.v, measurement.t)
-        data = self.data
-        fid = self.system.end_effector_frame
-        J_pos = pin.computeFrameJacobian(self.model, data, measurement.q_pin, fid,
-                                         pin.LOCAL_WORLD_ALIGNED)[:3]
+        # one kinematics pass for this instant: the IK's, read here first (eq. 14's J_pos)
+        kin = self.ik.stack.kin.update(state)
+        J_pos = kin.frame_jacobian(self.system.end_effector_frame)[:3]
         x_dot = J_pos @ measurement.v
         if self.force is not None:
             out = self.force.compute(measurement, J_pos, x_dot, self.f_desired, self.period)

@@ -14,7 +14,6 @@ import math
 import warnings
 
 import numpy as np
-import qpsolvers
 
 from ..errors import InfeasibleTaskError, UvmsError
 from .tasks import INF
@@ -34,6 +33,8 @@ class QpCascade:
     """The cascade of one QP per level (a part of :class:`HqpIK`)."""
 
     def _qp(self, P, q, G, h, solver: str | None = None) -> np.ndarray:
+        import qpsolvers  # loaded on the first cascade (hqp.available_solvers)
+
         name = solver or self.solver
         opts = self.solver_options if solver is None else CASCADE_SOLVER_OPTIONS.get(name, {})
         if name in qpsolvers.sparse_solvers and name not in qpsolvers.dense_solvers:

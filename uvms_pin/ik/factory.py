@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from ..errors import ConfigError
-from .hqp import HqpIK, available_solvers
+from .hqp import HqpIK, available_solvers, solver_available
 from .nullspace import NullspaceIK
 from .solver import IkSolver
 from .stack import paper_weights
@@ -46,7 +46,7 @@ def make_ik(system: System, ik_config: IkConfig, levels: Sequence[Task | Sequenc
               "manipulator_primary": ik_config.manipulator_primary}
     if ik_config.solver == CLOSED_FORM:
         return NullspaceIK(system, levels, **common)
-    if ik_config.solver not in available_solvers():
+    if not solver_available(ik_config.solver):
         raise ConfigError(f"IK solver {ik_config.solver!r} is not available; choose one of "
                           f"{solver_names()}.")
     return HqpIK(system, levels, solver=ik_config.solver,

@@ -49,13 +49,19 @@ class Kinematics:
         self._placements: dict[int, pin.SE3] = {}
         self._frame_ids: dict[str, int] = {}
         self._rpy: tuple[float, float, float] | None = None
+        self._state: State | None = None
+        self._euler_J = np.zeros((3, self.nv))
 
     def update(self, state: State) -> Kinematics:
-        """Recompute for ``state`` (a :class:`~uvms_pin.State`).
+        """Recompute for ``state`` (a :class:`~uvms_pin.State`); nothing to do when it is the
+        state of the last update (a State is a value: the control loop shares one instant's
+        kinematics between its end-effector Jacobian and the IK).
 
         Raises:
             StateError: wrong size or a non-finite entry in q_pin or v.
         """
+        if state is self._state:
+            return self
         q = state.q_pin
         if q.shape[0] != self.model.nq or state.v.shape[0] != self.nv:
             raise StateError(f"state has q_pin={q.shape[0]}, v={state.v.shape[0]}; this system "
@@ -69,6 +75,7 @@ class Kinematics:
         self._jac.clear()
         self._placements.clear()
         self._rpy = None
+        self._state = state
         return self
 
     # ---------------------------------------------------------------- frames
@@ -138,7 +145,7 @@ class Kinematics:
                                        "Euler singularity (+-90 deg): Euler-angle tasks are "
                                        "undefined there.")
             sp, cp, tt = math.sin(phi), math.cos(phi), math.tan(theta)
-            J = np.zeros((3, self.nv))
+            J = self._euler_J          # one buffer: its vehicle-angular block changes
             J[:, 3:6] = ((1.0, sp * tt, cp * tt), (0.0, cp, -sp), (0.0, sp / ct, cp / ct))
             self._jac[-1] = J
         return J

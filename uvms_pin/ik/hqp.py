@@ -21,7 +21,6 @@ import math
 import warnings
 
 import numpy as np
-import qpsolvers
 
 from ..config import IkConfig
 from ..errors import ConfigError, InfeasibleTaskError, SolverFallbackError, StateError
@@ -62,7 +61,14 @@ def __getattr__(name: str):
 
 def available_solvers() -> list[str]:
     """Back ends usable here: "daqp-hierarchical" and the installed qpsolvers solvers."""
+    import qpsolvers  # with SciPy, a quarter of a second: only when a cascade is asked for
+
     return ["daqp-hierarchical", *qpsolvers.available_solvers]
+
+
+def solver_available(solver: str) -> bool:
+    """Whether ``solver`` is a back end here (the default without loading qpsolvers)."""
+    return solver == "daqp-hierarchical" or solver in available_solvers()
 
 
 class HqpIK(DaqpHierarchical, QpCascade, OsqpLevels, IkSolver):
@@ -103,7 +109,7 @@ class HqpIK(DaqpHierarchical, QpCascade, OsqpLevels, IkSolver):
         self.weights = weights_vector(system, weights)
         self._winv_sqrt = 1.0 / np.sqrt(self.weights)
         self._w_sqrt = np.sqrt(self.weights)
-        if solver not in available_solvers():
+        if not solver_available(solver):
             raise ConfigError(f"IK solver {solver!r} is not available; choose one of "
                               f"{available_solvers()}.")
         self.solver = solver

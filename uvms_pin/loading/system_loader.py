@@ -48,11 +48,10 @@ def _check_against_model(cfg: Config, uvms: UvmsModel, label: str) -> None:
                           "joint) or [] for zeros.")
     control = cfg.control
     if control is not None and control.ik.solver != "closed_form":
-        from ..ik.hqp import available_solvers  # qpsolvers loads only when asked
+        from ..ik.hqp import available_solvers, solver_available
 
-
-        solvers = available_solvers()
-        if control.ik.solver not in solvers:
+        if not solver_available(control.ik.solver):
+            solvers = available_solvers()
             raise ConfigError(f"{label}: key 'control.ik.solver' is {control.ik.solver!r}, "
                               f"which is not available; expected 'closed_form' or one of "
                               f"{solvers}.{close_matches(control.ik.solver, solvers)}")

@@ -24,6 +24,8 @@ import pinocchio as pin
 
 from ..config.schema import PlaneConfig
 from ..errors import ConfigError
+from . import contact_kernel
+from .pinocchio_views import Stacked
 
 
 class ContactModel:
@@ -79,14 +81,12 @@ class ContactState:
     """Where the planes are now, for one run (planes with a scheduled move change).
 
     Attributes:
-        offsets: (n,) n_i^T x_e,i of each plane now [m].
-        offset_list: the same as Python floats (the contact loop runs on scalars).
+        offsets: (n,) n_i^T x_e,i of each plane now [m] (updated in place).
     """
 
     def __init__(self, contacts: ContactModel) -> None:
         self.contacts = contacts
         self.offsets = np.zeros(contacts.n)
-        self.offset_list: list[float] = []
         self.set_time(0.0)
 
     @property
@@ -97,11 +97,14 @@ class ContactState:
     def set_time(self, t: float) -> None:
         """Apply the planes' scheduled moves (e.g. a floor that steps down at move_time)."""
         self.contacts.offsets_at(t, self.offsets)
-        self.offset_list = self.offsets.tolist()
 
 
 class ContactEvaluator:
     """Contact forces on one Pinocchio data, kept as its outputs.
+
+    The planes' loop is compiled (:mod:`uvms_pin.physics.contact_kernel`); Pinocchio is
+    called only for a frame that a plane penetrates: its Jacobian (with ``generalized``)
+    and, for a damped plane, its velocity.
 
     Attributes:
         forces: (n_planes, 3) forces f (on the environment) of the last evaluation,
@@ -118,17 +121,42 @@ class ContactEvaluator:
         n = contacts.n
         self.forces = np.zeros((n, 3))
         self.penetrations = np.zeros(n)
-        # per contact frame, the planes that act on it, and a live view of its position
+        # the contact frames k, the planes that act on each, and whether one of them is damped
         frames = sorted(set(contacts.frame_ids))
         self.frames = tuple(frames)
-        self._planes_by_frame = [[i for i in range(n) if contacts.frame_ids[i] == fid]
-                                 for fid in frames]
-        self._positions = [data.oMf[fid].translation for fid in frames]
-        # plain floats: the loop below runs on Python scalars
-        self._k = contacts.stiffness.tolist()
-        self._c = contacts.damping.tolist()
-        self._normal_lists = contacts.normals.tolist()
-        self._generalized = np.zeros(self.model.nv)
+        self._frame_ids = np.array(frames, dtype=np.int64)
+        self._plane_frames = np.array([frames.index(f) for f in contacts.frame_ids],
+                                      dtype=np.int64)
+        self._planes_by_frame = [np.flatnonzero(self._plane_frames == k)
+                                 for k in range(len(frames))]
+        self._damped = [bool(np.any(contacts.damping[planes] > 0.0))
+                        for planes in self._planes_by_frame]
+        self._touching = np.zeros(len(frames), dtype=np.bool_)
+        # every frame's origin, a live view of data.oMf (read at the contact frames' rows)
+        self._positions = (Stacked(data.oMf, range(len(model.frames)), lambda m: m.translation)
+                           if n else None)
+        # stand-ins where a frame's velocity or Jacobian is not needed
+        self._no_velocity = np.zeros(3)
+        self._no_jacobian = np.zeros((6, model.nv))
+        self._generalized = np.zeros(model.nv)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Compile (or load from numba's cache) the kernels for these arrays now, not in
+        the first step; no output is changed."""
+        if not self.contacts.n:
+            return
+        planes = self._planes_by_frame[0][:0]          # no plane: nothing is written
+        jacobian = pin.getFrameJacobian(self.model, self.data, self.frames[0],
+                                        pin.LOCAL_WORLD_ALIGNED)
+        contact_kernel.frame_forces(planes, self.penetrations, self.contacts.normals,
+                                    self.contacts.stiffness, self.contacts.damping,
+                                    self._no_velocity, jacobian, self.forces,
+                                    self._generalized, True)
+        delta, touching = self.penetrations.copy(), self._touching.copy()
+        contact_kernel.penetrations(self._positions.array, self._frame_ids,
+                                    self._plane_frames, self.contacts.normals,
+                                    self.state.offsets, delta, self.forces.copy(), touching)
 
     def evaluate(self, generalized: np.ndarray | None = None) -> None:
         """Forces at the frame placements (and, for damped planes, the frame velocities) in
@@ -137,34 +165,24 @@ class ContactEvaluator:
         contacts = self.contacts
         if not contacts.n:
             return
-        forces, normals, offsets = self.forces, contacts.normals, self.state.offset_list
-        forces[:] = 0.0
-        for fid, planes, position in zip(self.frames, self._planes_by_frame, self._positions,
-                                         strict=True):
-            x = position.tolist()
-            velocity = J = None
-            for i in planes:
-                n = self._normal_lists[i]
-                delta = n[0] * x[0] + n[1] * x[1] + n[2] * x[2] - offsets[i]  # n^T (x - x_e)
-                self.penetrations[i] = delta
-                if delta <= 0.0:
-                    continue
-                magnitude = self._k[i] * delta
-                if self._c[i] > 0.0:
-                    if velocity is None:
-                        velocity = pin.getFrameVelocity(self.model, self.data, fid,
-                                                        pin.LOCAL_WORLD_ALIGNED).linear
-                    magnitude += self._c[i] * float(normals[i] @ velocity)
-                if magnitude <= 0.0:
-                    continue  # a plane never pulls
-                f = forces[i]
-                np.multiply(normals[i], magnitude, out=f)
-                if generalized is not None:
-                    if J is None:
-                        J = pin.getFrameJacobian(self.model, self.data, fid,
-                                                 pin.LOCAL_WORLD_ALIGNED)[:3]
-                    np.matmul(f, J, out=self._generalized)      # J_pos^T f
-                    generalized -= self._generalized
+        self._positions.refresh()
+        if not contact_kernel.penetrations(self._positions.array, self._frame_ids,
+                                           self._plane_frames, contacts.normals,
+                                           self.state.offsets, self.penetrations,
+                                           self.forces, self._touching):
+            return
+        model, data, add = self.model, self.data, generalized is not None
+        for k, fid in enumerate(self.frames):
+            if not self._touching[k]:
+                continue
+            velocity = (pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+                        if self._damped[k] else self._no_velocity)
+            jacobian = (pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                        if add else self._no_jacobian)
+            contact_kernel.frame_forces(self._planes_by_frame[k], self.penetrations,
+                                        contacts.normals, contacts.stiffness,
+                                        contacts.damping, velocity, jacobian, self.forces,
+                                        generalized if add else self._generalized, add)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:

@@ -168,8 +168,6 @@ class Dynamics:
         self.used_joints = dm.used_joints
         self._jacobian_rows = dm.jacobian_rows
         nj = len(self.used_joints)
-        self._inertial_axes = np.zeros((2, 3))       # rows v_c and e_z, inertial axes
-        self._inertial_axes[1, 2] = 1.0
         hd = self.hdata
         self.nu_b = hd.nu                            # body twists nu_b, link frames
         self.a_bias = hd.a_bias
@@ -188,12 +186,17 @@ class Dynamics:
         for _ in range(self.model.njoints):
             self.fext.append(pin.Force.Zero())
         self._views(nb)
+        # compile the hydrodynamic kernel for these arrays (or load it from numba's cache)
+        # now rather than in the first step; its output is discarded
+        hydro_wrenches(self.hdata, self.w_total)
+        self.w_total[...] = 0.0
         self.joint_wrench = np.zeros(6 * nj)
         self.rhs = np.zeros(nv)
         self.zeta_dot = np.zeros(nv)
-        # the free surface: fractions f_b at the last _kinematics' q (partial: some f_b < 1)
+        # the free surface: fractions f_b at the last _kinematics' q (partial: some f_b < 1),
+        # the hydrodynamic kernel's own (it scales each body's wrench by its f_b)
         self.surface = dm.surface
-        self.fraction = np.ones(nb)
+        self.fraction = hd.fraction
         self.partial = False
         if self.surface is not None:
             self._surface_iz = self.surface.iq + 2
@@ -216,7 +219,9 @@ class Dynamics:
         self._frame_rotations = Stacked(self.data.oMf, range(len(self.model.frames)),
                                         lambda m: m.rotation)
         self._fids = np.array(self.frame_ids, dtype=int)
-        self._body_axes_rows = self.hdata.axes.transpose(0, 2, 1)  # (nb, 2, 3) view of b
+        # the hydrodynamic kernel reads body b's rotation at row fids[b] of all frames'
+        self.hdata.rotations = self._frame_rotations.array
+        self.hdata.rotation_rows = self._fids
         self._fext_direct = False
         self._fext_flat = None
         if not nb:                   # no body displaces water: fext stays zero
@@ -281,21 +286,11 @@ class Dynamics:
                     out=self._MA_scaled_blocks)
         self._MA_joints_scaled[...] = self._on_joints(self._MA_scaled)
 
-    def _body_axes(self, current: np.ndarray | None) -> None:
-        """R_b^T v_c and R_b^T e_z of every body (R_b: its link frame's rotation, from the
-        frame placements), into the hydrodynamic vector b."""
-        rotations = self._frame_rotations
-        rotations.refresh()
-        self._inertial_axes[0] = 0.0 if current is None else current
-        # x^T R_b = (R_b^T x)^T for the rows x = v_c, e_z
-        np.matmul(self._inertial_axes, rotations.array[self._fids], out=self._body_axes_rows)
-
     def _hydro_wrenches(self, current: np.ndarray | None) -> None:
-        """Per-body hydrodynamic wrenches (link frames) into ``w_total``; see module doc."""
-        self._body_axes(current)
-        hydro_wrenches(self.hdata, self.w_total, still_water=current is None)
-        if self.partial:
-            self.w_total *= self.fraction[:, None]
+        """Per-body hydrodynamic wrenches (link frames, scaled by the submerged fractions)
+        into ``w_total``, from the body twists and the frame placements; see module doc."""
+        self._frame_rotations.refresh()
+        hydro_wrenches(self.hdata, self.w_total, current)
 
     def _load_fext(self, wrenches: np.ndarray) -> None:
         if not self.frame_ids or (wrenches is self.w_total and self._fext_direct):
@@ -363,9 +358,10 @@ class Dynamics:
     def restoring_forces(self, q: np.ndarray) -> np.ndarray:
         """g(q, R): weight minus buoyancy, generalized (eq. 6)."""
         self._kinematics(q, self.zero_nv)
-        self._body_axes(None)
-        np.matmul(self.hdata.L_buoyancy, self.hdata.z_body[:, :, None],
-                  out=self.w_buoyancy[:, :, None])
+        rotations = self._frame_rotations
+        rotations.refresh()
+        z_body = rotations.array[self._fids, 2, :]      # R_b^T e_z: R_b's third row
+        np.matmul(self.hdata.L_buoyancy, z_body[:, :, None], out=self.w_buoyancy[:, :, None])
         if self.partial:
             self.w_buoyancy *= self.fraction[:, None]
         self._load_fext(self.w_buoyancy)

@@ -23,8 +23,9 @@ with (Fossen 2011, eq. 6.43, 6.59, 4.6):
   constant over a step, nu_r_dot = nu_dot + [omega x R^T v_c; 0]: that term enters the
   bias forces, not the mass matrix.
 
-This module is the kernel: :class:`HydroModel` (the bodies and the terms switched on),
-its constants and :func:`hydro_wrenches`.  A body's parameters are
+This module holds :class:`HydroModel` (the bodies and the terms switched on), its
+constants and :func:`hydro_wrenches`, whose loop over the bodies is compiled
+(:mod:`uvms_pin.physics.hydro_kernel`, the formula above term by term).  A body's parameters are
 :mod:`uvms_pin.model.hydro_params`, estimated from its collision shapes where not given
 (:mod:`uvms_pin.model.hydro_estimates`); the free surface scales them by each body's
 submerged fraction (:mod:`uvms_pin.physics.free_surface`, docs/physics.md).
@@ -38,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.hydro_params import BodyHydro, HydroTerms
+from .hydro_kernel import body_wrenches
 
 # ----------------------------------------------------------------------------- estimation
 
@@ -169,68 +171,54 @@ def hydro_constants(model: HydroModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 class HydroData:
-    """Precomputed map and scratch arrays for :func:`hydro_wrenches`.
+    """The inputs and constants of :func:`hydro_wrenches` for one evaluation workspace.
 
-    Every term of the hydrodynamic wrench of a body is bilinear in two per-body vectors
-    (:data:`A_LAYOUT`, :data:`B_LAYOUT`),
+    The caller (the :class:`~uvms_pin.physics.dynamics.Dynamics`) fills :attr:`nu` (body
+    twists), :attr:`a_bias` (Jdot_b zeta) and :attr:`fraction` (submerged fractions), and
+    points :attr:`rotations` / :attr:`rotation_rows` at the bodies' link rotations (by
+    default its own (nb, 3, 3) buffer, row b for body b).
 
-        a = [nu_r (6), |nu_r| (6), 1],   b = [nu_r (6), nu_c (3), z_body (3), a_bias (6)],
-
-    so all bodies take one outer product and one batched product, w = Q (a (x) b):
-
-    * -C_A(nu_r) nu_r = -nu_r x* (M_A nu_r) (Fossen 2011, eq. 6.43) and the current term
-      -M_A [w x nu_c; 0] are the (nu_r, nu_r) and (nu_r, nu_c) blocks;
-    * -diag(d_q) |nu_r| nu_r is the (|nu_r|, nu_r) block;
-    * -D_l nu_r, the buoyancy -rho g V [z_body; r_b x z_body] (Fossen eq. 4.6) and
-      -M_A a_bias are the (1, b) block.
-
-    Terms switched off are zero blocks.  The caller (the
-    :class:`~uvms_pin.physics.dynamics.Dynamics`) fills :attr:`nu` (body twists), :attr:`axes`
-    ([nu_c z_body] as columns) and :attr:`a_bias`; :func:`hydro_wrenches` forms nu_r.
+    :attr:`Q` and :attr:`L_buoyancy` are the same wrench written as a bilinear map,
+    w = Q (a (x) b) with a = [nu_r (6), |nu_r| (6), 1] and
+    b = [nu_r (6), nu_c (3), z_body (3), a_bias (6)] (:data:`A_LAYOUT`, :data:`B_LAYOUT`,
+    :func:`hydro_constants`): a second formulation, shared read only between the data of
+    one DynamicsModel, that the kernel's tests check it against.
     """
 
     def __init__(self, model: HydroModel,
                  constants: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        nb, A, B = model.nb, A_LAYOUT, B_LAYOUT
-        b_nu, b_c, b_z, b_acc = (B[k] for k in ("nu_r", "nu_c", "z_body", "a_bias"))
-        # shared read only between the data of one DynamicsModel
+        nb = model.nb
         self.Q, self.L_buoyancy = hydro_constants(model) if constants is None else constants
-        self.current = model.terms.current
+        self.model = model
+        terms = model.terms
+        self.added_mass = terms.added_mass
+        self.added_coriolis = terms.added_coriolis
+        self.linear_damping = terms.linear_damping
+        self.quadratic_damping = terms.quadratic_damping
+        self.buoyancy = terms.buoyancy
+        self.current = terms.current
         self.nu = np.zeros((nb, 6))                   # body twists nu_b, link frames
-        self.a = np.zeros((nb, A.size))
-        self.a[:, A["one"]] = 1.0
-        self.b = np.zeros((nb, B.size))
-        self.ab = np.zeros((nb, A.size, B.size))
-        self._ab_col = self.ab.reshape(nb, A.size * B.size, 1)
-        # named views of a and b
-        self.nu_r = self.b[:, b_nu]
-        self.nu_c = self.b[:, b_c]
-        self.z_body = self.b[:, b_z]
-        self.a_bias = self.b[:, b_acc]
-        self.abs_nu_r = self.a[:, A["abs_nu_r"]]
-        self.a_nu_r = self.a[:, A["nu_r"]]
-        # [nu_c z_body] as the columns of a (nb, 3, 2) view, filled by one matmul
-        axes = self.b[:, b_c.start:b_z.stop]
-        if b_c.stop != b_z.start:
-            raise AssertionError("B_LAYOUT: nu_c and z_body must be adjacent")
-        self.axes = axes.reshape(nb, 2, 3).transpose(0, 2, 1)
+        self.a_bias = np.zeros((nb, 6))               # Jdot_b zeta, link frames
+        self.fraction = np.ones(nb)                   # submerged fractions f_b
+        self.rotations = np.tile(np.eye(3), (nb, 1, 1))
+        self.rotation_rows = np.arange(nb)
+        self.no_current = np.zeros(3)
 
 
-def hydro_wrenches(hdata: HydroData, out: np.ndarray, still_water: bool = False) -> None:
+def hydro_wrenches(hdata: HydroData, out: np.ndarray, current: np.ndarray | None = None) -> None:
     """All hydrodynamic wrenches of the bodies, link frames, (nb, 6) into ``out``.
 
-    Needs, per body, the twist ``hdata.nu`` (6), the current's linear velocity in the
-    body's axes R_b^T v_c and the inertial z axis in the body's axes R_b^T e_z
-    (``hdata.axes``), and Jdot_b zeta, the spatial acceleration at zeta_dot = 0
-    (``hdata.a_bias``).  Forms nu_r = nu - [nu_c; 0] (``still_water``: nu_c = 0).
+    Needs, per body, the twist ``hdata.nu``, Jdot_b zeta (``hdata.a_bias``), the link
+    rotation ``hdata.rotations[hdata.rotation_rows[b]]`` and the submerged fraction
+    ``hdata.fraction``; ``current`` is the inertial current v_c (None: still water).
 
-    ``out`` = -M_A (a_bias + [w x nu_c; 0]) - C_A(nu_r) nu_r - D(nu_r) nu_r + buoyancy
-    (see :class:`HydroData`).
+    ``out`` = f_b (-M_A (a_bias + [w x R^T v_c; 0]) - C_A(nu_r) nu_r - D(nu_r) nu_r
+    + buoyancy) with nu_r = nu - [R^T v_c; 0], the terms of the model switched on
+    (:func:`~uvms_pin.physics.hydro_kernel.body_wrenches`).
     """
-    np.copyto(hdata.nu_r, hdata.nu)
-    if hdata.current and not still_water:
-        hdata.nu_r[:, :3] -= hdata.nu_c
-    np.copyto(hdata.a_nu_r, hdata.nu_r)
-    np.abs(hdata.nu_r, out=hdata.abs_nu_r)
-    np.multiply(hdata.a[:, :, None], hdata.b[:, None, :], out=hdata.ab)
-    np.matmul(hdata.Q, hdata._ab_col, out=out[:, :, None])
+    m, h = hdata.model, hdata
+    moving = h.current and current is not None
+    body_wrenches(m.M_A, m.D_l, m.d_q, m.r_b, m.buoyancy, h.added_mass, h.added_coriolis,
+                  h.linear_damping, h.quadratic_damping, h.buoyancy, moving, h.rotations,
+                  h.rotation_rows, h.nu, h.a_bias, current if moving else h.no_current,
+                  h.fraction, out)

@@ -18,6 +18,8 @@ class AttitudeError:
     :func:`uvms_pin.physics.kinematics.quaternion_attitude_error`:
     eta~ = sqrt(1 + tr Rt) / 2, eps~ = vee(Rt - Rt^T) / (4 eta~); beyond ~150 deg
     (eta~ < 0.25) Pinocchio's robust quaternion extraction is used instead.
+    :func:`.vd_kernel.body_errors` computes the same, branch and hemisphere included, in
+    compiled loops (tests/control/test_vd_kernel.py holds the two together).
 
     Args:
         Rt: the (k, 3, 3) array the rotations will be written into.

@@ -85,9 +85,6 @@ class _VdScratch:
     nb bodies, n_par parameters per body (4 restoring or 56 full)."""
 
     dp: np.ndarray              # (nb, 3) p_d,i - p_i, world frame [m]
-    dp_row: np.ndarray          # (nb, 1, 3) view of dp, for dp^T R_i = (R_i^T dp)^T
-    e_pos_row: np.ndarray       # (nb, 1, 3) view of e[:, :3]: R_i^T (p_d,i - p_i) [m]
-    e_pairs: np.ndarray         # (nb, 2, 3) view of e: position [m], eps~ [-] (eq. 22)
     e_ee: np.ndarray            # (6,) view of e on the end-effector body [m, -]
     f_r_ee: np.ndarray          # (6,) view of f_r on the end-effector body [N, N m]
     f_regressor: np.ndarray     # (nb, 6) Y'_i theta_hat_i [N, N m] (eq. 24, 26)

@@ -14,7 +14,6 @@ import pinocchio as pin
 from ...physics.hydrodynamics import cross_rows
 from ...physics.pinocchio_views import Stacked
 from ..base import MotionController, MotionReference, register_motion_controller
-from .attitude import AttitudeError
 from .gains import _check_gain, _fail, per_body, skew_rows
 from .regressors import (
     _SYM_BASIS,
@@ -23,13 +22,9 @@ from .regressors import (
     _VdScratch,
     full_parameters,
 )
-from .restoring import (
-    _NET_MOMENT,
-    _NET_WEIGHT,
-    _check_tree,
-    restoring_parameters,
-)
+from .restoring import _check_tree, restoring_parameters
 from .vd_estimates import adaptation_gains, estimate_bounds, initial_estimates
+from .vd_kernel import body_errors, estimate_update, restoring_forces
 
 if TYPE_CHECKING:
     from ...physics.state import State
@@ -49,6 +44,10 @@ class VirtualDecompositionController(MotionController):
         s_i = v_d,i - v_i + Lambda_i e_i                       (eq. 21, 23)
         f_r,i = Y'_i theta_hat_i + K_v,i s_i (+ K_p e_n on the end-effector body) (eq. 24, 26)
         theta_hat_i_dot = K_theta,i^-1 Y'_i^T s_i              (eq. 25, 27), explicit Euler
+
+    The per-body arithmetic of e, s, the restoring regressor's f_r and the estimates'
+    update runs in the compiled loops of :mod:`.vd_kernel` (compiled, or loaded from
+    numba's cache, when the controller is built).
 
     The required forces are accumulated from the tip to the base, F_i = f_r,i +
     sum_children U_c^i F_c (eq. 29), giving tau_i = z_i^T F_i + k_vq,i qdot~_i (eq. 28) and
@@ -137,8 +136,20 @@ class VirtualDecompositionController(MotionController):
         self.gain_theta, self.gain_quad = adaptation_gains(name, p, nb, self.full, quad.shape)
         self.lo, self.hi, self.lo_q, self.hi_q = estimate_bounds(
             name, p.estimate_bound, self.theta0, self.quad0, self.full)
-        self.theta_hat = self.theta0.copy()
-        self.quad_hat = self.quad0.copy()
+        # all estimates in one buffer (the telemetry's theta_hat): theta_hat, quad_hat views
+        n_th = self.theta0.size
+        self.estimates = np.concatenate([self.theta0.reshape(-1), self.quad0.reshape(-1)])
+        self.theta_hat = self.estimates[:n_th].reshape(self.theta0.shape)
+        self.quad_hat = self.estimates[n_th:].reshape(self.quad0.shape)
+        # 1.0 where an estimate sits on a projection bound (the telemetry's saturated);
+        # with no projection no estimate is ever held: the update's flags go to scratch
+        self.saturated = np.zeros(self.estimates.size)
+        if p.estimate_bound is None:
+            self._held_theta, self._held_quad = np.zeros(theta.shape), np.zeros(quad.shape)
+        else:
+            self._held_theta = self.saturated[:n_th].reshape(theta.shape)
+            self._held_quad = self.saturated[n_th:].reshape(quad.shape)
+        self._mark_held()
         # --------------------------------------------------------------- kinematics views
         bodies = range(1, model.njoints)
         d, dr = self.data, self.data_ref
@@ -153,7 +164,6 @@ class VirtualDecompositionController(MotionController):
         (self.R, self.p, self.v, self.R_r, self.p_r, self.v_r, self.a_r) = (
             st.array for st in self._views)
         self._copies = [st for st in self._views if not st.direct]
-        self.RT = self.R.transpose(0, 2, 1)
         self.z = self.R[:, 2, :]                  # R_i^T e_z, a view
         self.fext = pin.StdVec_Force()
         for _ in range(model.njoints):
@@ -162,19 +172,17 @@ class VirtualDecompositionController(MotionController):
         # --------------------------------------------------------------- buffers
         self.Rt = np.zeros((nb, 3, 3))        # R_i^T R_d,i
         self.e = np.zeros((nb, 6))            # eq. 22
+        self.eta = np.ones(nb)                # eta~_i, the scalar part of e's quaternion
+        self.e_norm = np.zeros((nb, 2))       # |R_i^T (p_d,i - p_i)| [m], |eps~_i|
         self.s = np.zeros((nb, 6))            # eq. 21
         self.f_r = np.zeros((nb, 6))          # eq. 24, 26
         self.xi = np.zeros(3)                 # int (p_d,0 - p_0) dt, inertial (x, y)
         n_par = self.theta_hat.shape[1]
         self.Y = np.zeros((nb, 6, n_par))     # Y'_i (eq. 24-27)
-        self._telemetry: dict[str, np.ndarray] | None = None
         self.zero = np.zeros(self.nv)
-        self._att = AttitudeError(self.Rt, self.e[:, 3:])
-        self.eta = self._att.eta
         dp, f_regressor, theta_step = np.zeros((nb, 3)), np.zeros((nb, 6)), np.zeros((nb, n_par))
         self._scratch = _VdScratch(
-            dp=dp, dp_row=dp[:, None, :], e_pos_row=self.e[:, None, :3],
-            e_pairs=self.e.reshape(nb, 2, 3), e_ee=self.e[self.ee_body],
+            dp=dp, e_ee=self.e[self.ee_body],
             f_r_ee=self.f_r[self.ee_body], f_regressor=f_regressor, theta_step=theta_step,
             dp_vehicle_xy=dp[0, :2], xi_xy=self.xi[:2], f_r_vehicle_lin=self.f_r[0, :3],
             R_vehicle=self.R[0])
@@ -184,6 +192,31 @@ class VirtualDecompositionController(MotionController):
             self.a_req = np.zeros((nb, 6))    # a_r,i = vdot_d,i + Lambda_i e_i_dot
             self.e_dot = np.zeros((nb, 6))    # e_i_dot (eq. 22)
             self._full_scratch = _FullScratch.zeros(nb, nh)
+        # the signals of telemetry(): this controller's buffers, written by each step
+        self._telemetry = {
+            "s": self.s.reshape(-1), "theta_hat": self.estimates, "e_norm": self.e_norm,
+            "saturated": self.saturated, "integral": self.xi}
+        self._compile_kernels()
+
+    def _compile_kernels(self) -> None:
+        """Compile the kernels for this controller's array types (or load them from numba's
+        cache) before the first step: one call each, on copies of what they write."""
+        sc = self._scratch
+        body_errors(self.R, self.p, self.v, self.R_r, self.p_r, self.v_r, self.lam,
+                    self.Rt.copy(), sc.dp.copy(), self.e.copy(), self.eta.copy(),
+                    self.s.copy(), self.e_norm.copy())
+        if not self.full:
+            restoring_forces(self.R, self.e, self.s, self.theta_hat, self.k_v, self.k_pe,
+                             self.ee_body, self.Y.copy(), self.f_r.copy(),
+                             sc.theta_step.copy())
+        estimate_update(self.theta_hat.copy(), sc.theta_step, self.gain_theta, 0.0,
+                        self.lo, self.hi, self._held_theta.copy())
+
+    def _mark_held(self) -> None:
+        """The projection flags of the estimates as they are (estimate_update keeps them
+        at every step)."""
+        self._held_theta[:] = (self.theta_hat <= self.lo) | (self.theta_hat >= self.hi)
+        self._held_quad[:] = (self.quad_hat <= self.lo_q) | (self.quad_hat >= self.hi_q)
 
     # ------------------------------------------------------------------ run
     @property
@@ -195,6 +228,7 @@ class VirtualDecompositionController(MotionController):
         """Estimates back to theta_hat(0); the integrator to zero."""
         self.theta_hat[:] = self.theta0
         self.quad_hat[:] = self.quad0
+        self._mark_held()
         self.xi[:] = 0.0
 
     def _kinematics(self, m: Measurement, ref: MotionReference) -> None:
@@ -204,23 +238,19 @@ class VirtualDecompositionController(MotionController):
         pin.forwardKinematics(self.model, self.data, m.q_pin, m.v)
         for st in self._copies:
             st.refresh()
-        sc, s = self._scratch, self.s
-        np.matmul(self.RT, self.R_r, out=self.Rt)
-        np.subtract(self.p_r, self.p, out=sc.dp)
-        np.matmul(sc.dp_row, self.R, out=sc.e_pos_row)            # R_i^T (p_d,i - p_i)
-        self._att()                                               # eps~_i (eq. 22)
-        np.multiply(self.lam, self.e, out=s)                      # eq. 21
-        s += self.v_r
-        s -= self.v
+        body_errors(self.R, self.p, self.v, self.R_r, self.p_r, self.v_r, self.lam,  # eq. 21-23
+                    self.Rt, self._scratch.dp, self.e, self.eta, self.s, self.e_norm)
 
     def compute(self, measurement: Measurement, reference: MotionReference,
                 dt: float) -> np.ndarray:
         """tau^M (6+n): steps (i)-(v) of Section 3.4.2, then the estimates' update."""
         self._kinematics(measurement, reference)
         sc, f_r = self._scratch, self.f_r
-        np.multiply(self.k_v, self.s, out=f_r)                    # K_v,i s_i
-        sc.f_r_ee += self.k_pe * sc.e_ee                          # K_p,n e_n (eq. 24)
-        self._add_regressor_terms()
+        if self.full:
+            self._full_forces()
+        else:  # step (iii): f_r,i (eq. 24, 26) and Y'_i^T s_i, body by body
+            restoring_forces(self.R, self.e, self.s, self.theta_hat, self.k_v, self.k_pe,
+                             self.ee_body, self.Y, f_r, sc.theta_step)
         if self.k_i > 0.0:  # Section 3.7: integral of the horizontal vehicle position error
             sc.xi_xy += dt * sc.dp_vehicle_xy
             sc.f_r_vehicle_lin += self.k_i * (self.xi @ sc.R_vehicle)   # R_0^T K_I xi
@@ -233,44 +263,34 @@ class VirtualDecompositionController(MotionController):
         if self.armature_ff is not None:
             tau[6:] += self.armature_ff * reference.zeta_r_dot[6:]
         # eq. 25, 27: theta_hat_dot = K_theta^-1 Y'^T s, explicit Euler, projected
-        step = sc.theta_step
-        step *= self.gain_theta
-        step *= dt
-        self.theta_hat += step
-        np.clip(self.theta_hat, self.lo, self.hi, out=self.theta_hat)
+        estimate_update(self.theta_hat, sc.theta_step, self.gain_theta, dt, self.lo, self.hi,
+                        self._held_theta)
         if self.full and self.quad_hat.size:
-            self.quad_hat += dt * self.gain_quad * self._full_scratch.quad_step
-            np.clip(self.quad_hat, self.lo_q, self.hi_q, out=self.quad_hat)
+            estimate_update(self.quad_hat, self._full_scratch.quad_step, self.gain_quad, dt,
+                            self.lo_q, self.hi_q, self._held_quad)
         return tau
 
-    def _add_regressor_terms(self) -> None:
-        """Step (iii): Y'_i at the current state; f_r,i += Y'_i theta_hat_i (eq. 24, 26) and
-        theta_step_i = Y'_i^T s_i (eq. 25, 27); with the full regressor also the terms of
-        the quadratic damping of each hydrodynamic link.
+    def _full_forces(self) -> None:
+        """Step (iii) with the full regressor: Y'_i at the current state; f_r,i = K_v,i s_i
+        (+ K_p e_n on the end-effector body) + Y'_i theta_hat_i (eq. 24, 26) and theta_step_i
+        = Y'_i^T s_i (eq. 25, 27); also the terms of each hydrodynamic link's quadratic
+        damping.
 
         The products are einsums, not matmuls: NumPy's own loops, so their rounding does not
         depend on which BLAS kernel the CPU selects."""
         sc, f_r, s = self._scratch, self.f_r, self.s
-        if self.full:
-            self._full_regressor(self.z)
-        else:
-            self._restoring_regressor()
+        np.multiply(self.k_v, s, out=f_r)                         # K_v,i s_i
+        sc.f_r_ee += self.k_pe * sc.e_ee                          # K_p,n e_n (eq. 24)
+        self._full_regressor(self.z)
         np.einsum("bij,bj->bi", self.Y, self.theta_hat, out=sc.f_regressor)
         f_r += sc.f_regressor
         np.einsum("bij,bi->bj", self.Y, s, out=sc.theta_step)
-        if self.full:  # per link l of body link_body[l]: Yq_l quad_hat_l and Yq_l^T s
-            fs = self._full_scratch
-            np.einsum("lij,lj->li", self.Yq, self.quad_hat, out=fs.f_quad)
-            np.add.at(f_r, self.link_body, fs.f_quad)
-            np.take(s, self.link_body, axis=0, out=fs.s_link)
-            np.einsum("lij,li->lj", self.Yq, fs.s_link, out=fs.quad_step)
-
-    def _restoring_regressor(self) -> None:
-        """Y'_i = [[-z_i, 0], [0, S(z_i)]] into Y (nb, 6, 4), z_i = R_i^T e_z (Section 4):
-        Y'_i theta_i = [-(W - B) z_i; z_i x (W r_g - B r_b)].  The other entries stay 0."""
-        Y, z = self.Y, self.z
-        np.negative(z[:, :, None], out=Y[:, :3, _NET_WEIGHT])
-        skew_rows(z, Y[:, 3:, _NET_MOMENT])
+        # per link l of body link_body[l]: Yq_l quad_hat_l and Yq_l^T s
+        fs = self._full_scratch
+        np.einsum("lij,lj->li", self.Yq, self.quad_hat, out=fs.f_quad)
+        np.add.at(f_r, self.link_body, fs.f_quad)
+        np.take(s, self.link_body, axis=0, out=fs.s_link)
+        np.einsum("lij,li->lj", self.Yq, fs.s_link, out=fs.quad_step)
 
     def _cross_products(self) -> None:
         """w_i x R_i^T (p_d,i - p_i), eps~_i x w~_i and w_i x v_lin,i (the full scratch's
@@ -355,27 +375,11 @@ class VirtualDecompositionController(MotionController):
         """``s`` (6 nb, eq. 21), ``theta_hat`` (all estimates, body by body, then the
         quadratic damping of each hydrodynamic link), ``e_norm`` (nb, 2: |R^T (p_d - p)|
         [m] and |eps~| of eq. 22), ``saturated`` (per estimate: 1 when held at a projection
-        bound), ``integral`` (3: int (p_d,0 - p_0) dt, inertial x, y; z stays 0)."""
-        tel = self._telemetry
-        if tel is None:
-            n_th, n_q = self.theta_hat.size, self.quad_hat.size
-            tel = self._telemetry = {
-                "s": self.s.reshape(-1), "theta_hat": np.zeros(n_th + n_q),
-                "e_norm": np.zeros((self.e.shape[0], 2)), "saturated": np.zeros(n_th + n_q),
-                "integral": self.xi}
-        # the arrays are this controller's buffers, valid until the next call
-        n_th = self.theta_hat.size
-        th, sat = tel["theta_hat"], tel["saturated"]
-        th[:n_th] = self.theta_hat.reshape(-1)
-        th[n_th:] = self.quad_hat.reshape(-1)
-        if self.params.estimate_bound is not None:  # else no estimate is ever held
-            sat[:n_th] = ((self.theta_hat <= self.lo) | (self.theta_hat >= self.hi)).reshape(-1)
-            sat[n_th:] = ((self.quad_hat <= self.lo_q) |
-                          (self.quad_hat >= self.hi_q)).reshape(-1)
-        e_pairs = self._scratch.e_pairs            # e as (nb, 2, 3): position, attitude
-        np.einsum("bij,bij->bi", e_pairs, e_pairs, out=tel["e_norm"])
-        np.sqrt(tel["e_norm"], out=tel["e_norm"])
-        return tel
+        bound), ``integral`` (3: int (p_d,0 - p_0) dt, inertial x, y; z stays 0).
+
+        The arrays are this controller's buffers, written by each step (the kernels write
+        e_norm and the flags with e and theta_hat): valid until the next call."""
+        return self._telemetry
 
 
 def _fill_L(x: np.ndarray, out: np.ndarray) -> None:

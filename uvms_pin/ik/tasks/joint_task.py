@@ -171,16 +171,17 @@ class JointLimitsTask(RangeTask):
     def compute_jacobian(self, kin: Kinematics) -> np.ndarray:
         return self._J
 
-    def _rows(self, x: list[float]) -> tuple[list[float], ...]:
-        lower, upper, ref, act = super()._rows(x)
+    def _rows(self, x: list[float], lower: np.ndarray, upper: np.ndarray, ref: np.ndarray,
+              act: np.ndarray) -> None:
+        super()._rows(x, lower, upper, ref, act)
         vel = self.velocity.tolist()
         for i, j in enumerate(self._rows_sel):
             v = vel[j]
-            upper[i] = min(upper[i], v)
+            up = min(float(upper[i]), v)
+            upper[i] = up
             # beyond a limit by more than v / Lambda: keep the box non-empty, return at v
-            lower[i] = min(max(lower[i], -v), upper[i])
-            ref[i] = min(max(ref[i], -v), v)
-        return lower, upper, ref, act
+            lower[i] = min(max(float(lower[i]), -v), up)
+            ref[i] = min(max(float(ref[i]), -v), v)
 
     def joint_bounds(self, kin: Kinematics) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) on zeta (vehicle entries +-INF), shape (nv,) each."""

@@ -107,24 +107,25 @@ class RangeTask(Task):
         """[lo, hi] that applies at x (overridden by one-sided tasks that pick a side)."""
         return self._lo_list, self._hi_list
 
-    def _rows(self, x: list[float]) -> tuple[list[float], ...]:
-        """Per selected row: (lower, upper, ref, activation), as Python floats.
+    def _rows(self, x: list[float], lower: np.ndarray, upper: np.ndarray, ref: np.ndarray,
+              act: np.ndarray) -> None:
+        """Per selected row k: the velocity bounds, the equality-form reference and the
+        activation, written into row k of the buffers.
 
         Scalar math on purpose: these vectors have 1 to n entries, where NumPy's per-call
         overhead would dominate the solve.
         """
         lo, hi = self.current_range(x)
         gain, margin, band = self._gain_list, self._margin_list, self._band_list
-        lower, upper, ref, act = [], [], [], []
         big = 0.5 * INF
-        for j in self._rows_sel:
+        for k, j in enumerate(self._rows_sel):
             xj, g, b = x[j], gain[j], band[j]
             a = lo[j] + margin[j]
             c = hi[j] - margin[j]
             finite_lo, finite_hi = abs(a) < big, abs(c) < big
-            lower.append(g * (a - xj) if finite_lo else -INF)
-            upper.append(g * (c - xj) if finite_hi else INF)
-            ref.append(g * ((a if xj < a else c if xj > c else xj) - xj))
+            lower[k] = g * (a - xj) if finite_lo else -INF
+            upper[k] = g * (c - xj) if finite_hi else INF
+            ref[k] = g * ((a if xj < a else c if xj > c else xj) - xj)
             up = dn = 0.0
             if finite_hi:
                 if b > 0.0:
@@ -138,8 +139,7 @@ class RangeTask(Task):
                     dn = t * t * (3.0 - 2.0 * t)
                 else:
                     dn = 1.0 if xj <= a else 0.0
-            act.append(up if up > dn else dn)
-        return lower, upper, ref, act
+            act[k] = up if up > dn else dn
 
     def compute_error(self, kin: Kinematics) -> np.ndarray:
         x = self.compute_value(kin)
@@ -157,7 +157,7 @@ class RangeTask(Task):
         """Write this task's rows into buffer views (the solvers' fast path)."""
         J = self.compute_jacobian(kin)
         A[:] = J if self._sel is None else J[self._sel]
-        lower[:], upper[:], ref[:], act[:] = self._rows(self.value_list(kin))
+        self._rows(self.value_list(kin), lower, upper, ref, act)
 
     def evaluate(self, kin: Kinematics) -> tuple[np.ndarray, ...]:
         """Selected (J, lower velocity, upper velocity, equality reference, activation)."""

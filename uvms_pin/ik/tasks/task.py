@@ -107,6 +107,7 @@ class Task(ABC):
                      else self._axes)
         self.feedforward = np.zeros(self.dim)
         self._override = np.full(self.dim, np.nan)
+        self._override_axes = np.zeros(self.dim, dtype=bool)
         self._has_override = False
         self._plain = True  # no feed-forward, no override: fast path
         self._own_kin: Kinematics | None = None
@@ -194,7 +195,8 @@ class Task(ABC):
         self._refresh()
 
     def _refresh(self) -> None:
-        self._has_override = bool(np.any(~np.isnan(self._override)))
+        self._override_axes = ~np.isnan(self._override)
+        self._has_override = bool(self._override_axes.any())
         self._plain = not self._has_override and not np.any(self.feedforward)
 
     # ---------------------------------------------------------------- evaluation
@@ -204,7 +206,7 @@ class Task(ABC):
         if not self._plain:
             e += self.feedforward
             if self._has_override:
-                e = np.where(np.isnan(self._override), e, self._override)
+                np.copyto(e, self._override, where=self._override_axes)
         return e if self._sel is None else e[self._sel]
 
     def selected_jacobian(self, kin: Kinematics) -> np.ndarray:
