@@ -65,6 +65,25 @@ class DaqpHierarchical:
         v = np.maximum(z - self._bu, 0.0) + np.minimum(z - self._bl, 0.0)
         return np.add.reduceat(v * v, self._level_starts)
 
+    def _levels_met(self, u: np.ndarray, tol: float) -> bool:
+        """Whether every level's violation at u (stacked rows, bound rows first) is within
+        ``tol``: :meth:`_violations` as one scalar loop (a handful of rows, where NumPy's
+        per-call cost would dominate), stopping at the first level that is not met."""
+        z = (self._Ad @ u).tolist()
+        lower, upper = self._bl.tolist(), self._bu.tolist()
+        tol2 = tol * tol
+        starts = self._level_starts.tolist()
+        for start, stop in zip(starts, [*starts[1:], len(z)], strict=True):
+            r2 = 0.0
+            for i in range(start, stop):
+                if z[i] > upper[i]:
+                    r2 += (z[i] - upper[i]) * (z[i] - upper[i])
+                elif z[i] < lower[i]:
+                    r2 += (z[i] - lower[i]) * (z[i] - lower[i])
+            if r2 > tol2:
+                return False
+        return True
+
     def _solve_daqp(self, Au, lower, upper, lb_u, ub_u):
         self._load(lower, upper, lb_u, ub_u)
         u, flag = self._daqp_call()
@@ -90,7 +109,7 @@ class DaqpHierarchical:
         # a feasible stack; and 1 does not prove every level met either (a relaxed level
         # whose slack is spread over rows of small multipliers).  So the levels are
         # measured at DAQP's point: all met -> DAQP's answer as it is.
-        if float(self._violations(u).max()) <= DAQP_MET_TOL * DAQP_MET_TOL:
+        if self._levels_met(u, DAQP_MET_TOL):
             return u, None
         # a level is really violated: DAQP's slack weight and its row normalisation bias
         # that level's least squares; polish on DAQP's active set

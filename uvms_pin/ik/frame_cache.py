@@ -51,6 +51,7 @@ class Kinematics:
         self._rpy: tuple[float, float, float] | None = None
         self._state: State | None = None
         self._euler_J = np.zeros((3, self.nv))
+        self._euler_J[0, 3] = 1.0                   # the constant entries of J_k,o^-1
 
     def update(self, state: State) -> Kinematics:
         """Recompute for ``state`` (a :class:`~uvms_pin.State`); nothing to do when it is the
@@ -146,7 +147,9 @@ class Kinematics:
                                        "undefined there.")
             sp, cp, tt = math.sin(phi), math.cos(phi), math.tan(theta)
             J = self._euler_J          # one buffer: its vehicle-angular block changes
-            J[:, 3:6] = ((1.0, sp * tt, cp * tt), (0.0, cp, -sp), (0.0, sp / ct, cp / ct))
+            J[0, 4], J[0, 5] = sp * tt, cp * tt      # [1, sp tt, cp tt]
+            J[1, 4], J[1, 5] = cp, -sp               # [0, cp, -sp]
+            J[2, 4], J[2, 5] = sp / ct, cp / ct      # [0, sp / ct, cp / ct]
             self._jac[-1] = J
         return J
 

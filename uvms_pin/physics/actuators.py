@@ -12,6 +12,7 @@ takes its wrench as commanded (an ideal 6-dof actuator).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -152,6 +153,8 @@ class Actuators:
                               f"{self.max_reverse_thrust.tolist()}.")
         self._inv_forward = 1.0 / self.max_thrust
         self._inv_reverse = -1.0 / self.max_reverse_thrust
+        self._inv_forward_list = self._inv_forward.tolist()
+        self._inv_reverse_list = self._inv_reverse.tolist()
         self.time_constants = np.array([t.time_constant for t in config.thrusters], dtype=float)
         self.command = np.zeros(len(self.names))
         self.thrust = np.zeros(len(self.names))
@@ -218,9 +221,16 @@ class Actuators:
 
     def _limit_ratio(self) -> float:
         """max_i of each commanded thrust over its limit in its own direction."""
-        np.multiply(self.command, np.where(self.command >= 0.0, self._inv_forward,
-                                           self._inv_reverse), out=self._scratch)
-        return float(self._scratch.max())
+        # scalar loop: a handful of thrusters, where NumPy's per-call cost would dominate
+        worst = -math.inf
+        for u, forward, reverse in zip(self.command.tolist(), self._inv_forward_list,
+                                       self._inv_reverse_list, strict=True):
+            ratio = u * (forward if u >= 0.0 else reverse)
+            if not ratio <= worst:     # larger, or NaN (a NaN command is never in limits)
+                worst = ratio
+                if ratio != ratio:
+                    break
+        return worst
 
     def set_command(self, tau: np.ndarray) -> None:
         """Take a new commanded generalized force (called at the control rate).
@@ -245,7 +255,8 @@ class Actuators:
         if self.limit is None:
             applied[6:] = tau[6:]
         else:
-            np.clip(tau[6:], -self.limit, self.limit, out=applied[6:])
+            joints = applied[6:]    # clip by its two ufuncs, without np.clip's wrappers
+            np.minimum(np.maximum(tau[6:], -self.limit, out=joints), self.limit, out=joints)
         self.joint_command[:] = applied[6:]
 
     def step(self, dt: float) -> None:
