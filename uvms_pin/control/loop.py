@@ -174,20 +174,22 @@ class ControlLoop(Controller):
             zeta_F = tau_F = None
         result = self.ik.solve(state)
         self.last_ik = result
-        self.zeta_d[:] = result.zeta_d
-        np.copyto(self.zeta_r, self.zeta_d)
+        np.copyto(self.zeta_d, result.zeta_d)
         if zeta_F is not None:
-            self.zeta_r += zeta_F
+            np.add(self.zeta_d, zeta_F, out=self.zeta_r)
+        else:
+            np.copyto(self.zeta_r, self.zeta_d)
         if self._started:
             np.subtract(self.zeta_r, self.zeta_r_prev, out=self.zeta_r_dot)
             self.zeta_r_dot /= self.period
         self._started = True
         self.zeta_r_prev[:] = self.zeta_r
         self.tau_M[:] = self.motion.compute(measurement, self._reference, self.period)
-        np.copyto(self.tau, self.tau_M)
         if tau_F is not None:
-            self.tau_F[:] = tau_F
-            self.tau += tau_F
+            np.copyto(self.tau_F, tau_F)
+            np.add(self.tau_M, tau_F, out=self.tau)
+        else:
+            np.copyto(self.tau, self.tau_M)
         # advance the reference for the next instant
         self.q_r[:] = pin.integrate(self.model, self.q_r, self.zeta_r * self.period)
         return self.tau

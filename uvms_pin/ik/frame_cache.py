@@ -47,6 +47,7 @@ class Kinematics:
         self.q_pin = np.zeros(self.model.nq)
         self._jac: dict[int, np.ndarray] = {}
         self._placements: dict[int, pin.SE3] = {}
+        self._translations: dict[int, np.ndarray] = {}   # live views, made once per frame
         self._frame_ids: dict[str, int] = {}
         self._rpy: tuple[float, float, float] | None = None
         self._state: State | None = None
@@ -102,6 +103,16 @@ class Kinematics:
         if J is None:
             J = self._jac[fid] = pin.getFrameJacobian(self.model, self.data, fid, _LWA)
         return J
+
+    def frame_translation(self, fid: int) -> np.ndarray:
+        """Position of frame ``fid`` in the inertial frame, (3,): a live view into this
+        cache's data (valid until the next :meth:`update`; read it, do not modify it)."""
+        if fid not in self._jac:
+            self.frame_jacobian(fid)  # also updates data.oMf[fid]
+        view = self._translations.get(fid)
+        if view is None:
+            view = self._translations[fid] = self.data.oMf[fid].translation
+        return view
 
     def frame_placement(self, fid: int) -> pin.SE3:
         """Placement of frame ``fid`` in the inertial frame (cached until the next

@@ -94,6 +94,22 @@ class FramePositionTask(Task):
         J = kin.frame_jacobian(self._fid(kin))[:3]
         return J if self.rotation is None else self.rotation.T @ J
 
+    def fill_rows(self, kin: Kinematics, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                  ref: np.ndarray, act: np.ndarray) -> None:
+        """The base class's rows, written straight into the buffers for a task in inertial
+        axes on all three rows (the primary task of the case study)."""
+        if self.rotation is not None or self._sel is not None:
+            super().fill_rows(kin, A, lower, upper, ref, act)
+            return
+        fid = self._fid(kin)
+        A[:] = kin.frame_jacobian(fid)[:3]
+        np.subtract(self.target, kin.frame_translation(fid), out=ref)    # x_d - x
+        ref *= self.gain                                                 # Lambda (x_d - x)
+        if not self._plain:
+            ref += self.feedforward
+            if self._has_override:
+                np.copyto(ref, self._override, where=self._override_axes)
+
 
 @register_task("end_effector_position")
 class EndEffectorPositionTask(FramePositionTask):
