@@ -16,6 +16,7 @@ with the file, the key path and close matches.
 from __future__ import annotations
 
 from .convert import from_dict, plain_values
+from .fault_schema import FaultConfig
 from .files import (
     MERGED_BY_NAME,
     REPLACED_WITH_WARNING,
@@ -55,7 +56,8 @@ from .schema import (
 
 __all__ = [
     "MERGED_BY_NAME", "REPLACED_WITH_WARNING", "ActuatorsConfig", "BallastConfig", "Config",
-    "ControlConfig", "CurrentConfig", "ExtendsWarning", "ForceSensorConfig", "FossenBlock",
+    "ControlConfig", "CurrentConfig", "ExtendsWarning", "FaultConfig", "ForceSensorConfig",
+    "FossenBlock",
     "GaussMarkovConfig", "HydroTermsConfig", "HydrodynamicsConfig", "IkConfig",
     "IkLevelConfig", "InitialStateConfig", "LinkHydroConfig", "MissionConfig",
     "OpenLoopConfig", "PartConfig", "PlaneConfig", "PluginConfig", "SensorsConfig",

@@ -16,6 +16,9 @@ import numpy as np
 
 from ..errors import ConfigError, close_matches
 
+#: words that YAML 1.1 (PyYAML) reads as booleans when unquoted
+_YAML_BOOLEAN_WORDS = ("on", "off", "yes", "no", "true", "false", "y", "n")
+
 
 def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
@@ -103,9 +106,15 @@ def _convert(value: Any, tp: Any, where: str, source: str) -> Any:
         raise ConfigError(f"{source}: key '{where}' has value {value!r}; expected "
                           f"{_describe(tp)}.")
     if origin is typing.Literal:
-        if value not in args:
+        if value not in args or (isinstance(value, bool) and not any(
+                isinstance(a, bool) for a in args)):
+            words = sorted(a for a in args if isinstance(a, str)
+                           and a.lower() in _YAML_BOOLEAN_WORDS)
+            hint = (f" YAML reads an unquoted {' / '.join(words)} as true or false: write "
+                    f"it in quotes, e.g. kind: \"{words[0]}\"."
+                    if isinstance(value, bool) and words else "")
             raise ConfigError(f"{source}: key '{where}' is {value!r}; expected one of "
-                              f"{list(args)}.{close_matches(str(value), map(str, args))}")
+                              f"{list(args)}.{close_matches(str(value), map(str, args))}{hint}")
         return value
     if dataclasses.is_dataclass(tp):
         return from_dict(tp, value, source=source, prefix=where)

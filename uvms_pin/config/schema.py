@@ -13,6 +13,7 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from .fault_schema import FaultConfig
 from .goal_schema import GoalsConfig
 
 _EMPTY: Mapping = types.MappingProxyType({})
@@ -153,6 +154,10 @@ class ActuatorsConfig:
     thrusters: tuple[ThrusterConfig, ...] = ()   # () -> an ideal 6-dof wrench actuator
     allocation: typing.Literal["pseudoinverse", "qp"] = "pseudoinverse"
     joint_torque_limit: float | None = None      # [N m], for every joint
+    # what the allocation knows of the thrusters' faults (a config's faults:): none (it
+    # allocates over every thruster), ideal (it knows at once, and allocates over the
+    # healthy ones: the pseudoinverse of B with the failed columns removed)
+    fault_knowledge: typing.Literal["none", "ideal"] = "none"
 
 
 @dataclass(frozen=True)
@@ -317,6 +322,7 @@ class Config:
     # plugin names are read; a base's (extends:) come first (docs/plugins.md)
     plugins: tuple[str, ...] = ()
     goals: GoalsConfig = dataclasses.field(default_factory=GoalsConfig)  # uvms_pin.analysis.goals
+    faults: tuple[FaultConfig, ...] = ()        # events during the run (config.fault_schema)
     #: folder against which relative paths were resolved (set by the loader, not a key)
     base_dir: str | None = dataclasses.field(default=None, compare=False,
                                              metadata=_LOADER_FIELD)

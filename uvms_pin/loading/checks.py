@@ -15,7 +15,7 @@ from ..config.schema import (
     SimulationConfig,
     SystemConfig,
 )
-from ..errors import ConfigError
+from ..errors import ConfigError, close_matches
 
 
 # ----------------------------------------------------------------------------- values
@@ -37,6 +37,7 @@ def check_config(cfg: Config, source: str) -> None:
     _check_system(cfg.system, source)
     _check_initial_state(cfg.initial_state, source)
     _check_simulation(cfg.simulation, source)
+    _check_faults(cfg, source)
     if cfg.control is not None:
         _check_control(cfg.control, cfg.system, source)
     mission = cfg.control.mission if cfg.control is not None else None
@@ -261,3 +262,29 @@ def _check_control(control: ControlConfig, system: SystemConfig, source: str) ->
     if not ik.levels:
         raise _bad(source, "control.ik.levels", [], "at least one level (the end-effector "
                    "position task first)")
+
+
+def _check_faults(cfg: Config, source: str) -> None:
+    """Each fault names a thruster the config has, starts within the run, ends after it
+    starts, and carries a factor exactly when it is an efficiency fault (0 to 1)."""
+    thrusters = [t.name for t in cfg.system.actuators.thrusters]
+    for i, fault in enumerate(cfg.faults):
+        key = f"faults[{i}]"
+        if fault.name not in thrusters:
+            raise ConfigError(
+                f"{source}: key '{key}.name' is {fault.name!r}, which is not a thruster of "
+                f"this config.{close_matches(fault.name, thrusters)} Expected one of "
+                f"system.actuators.thrusters' names: {thrusters or 'none (the list is empty)'}.")
+        if not (math.isfinite(fault.start) and 0.0 <= fault.start <= cfg.simulation.duration):
+            raise _bad(source, f"{key}.start", fault.start, "a time in the run: 0 to "
+                       f"simulation.duration = {cfg.simulation.duration:g} s")
+        if fault.end is not None and not fault.end > fault.start:
+            raise _bad(source, f"{key}.end", fault.end, f"a time after its start "
+                       f"({fault.start:g} s), or null (to the run's end)")
+        if fault.kind == "efficiency":
+            if fault.factor is None or not 0.0 <= fault.factor <= 1.0:
+                raise _bad(source, f"{key}.factor", fault.factor, "the fraction of its thrust "
+                           "the thruster still delivers, from 0 to 1")
+        elif fault.factor is not None:
+            raise _bad(source, f"{key}.factor", fault.factor, f"no factor: only an "
+                       f"'efficiency' fault has one (this one is '{fault.kind}')")

@@ -7,7 +7,9 @@ a forward and a reverse limit (a propeller pushes less backwards: the T200 gives
 forward, 40.2 N reverse at 16 V).  Saturation scales the whole thrust vector, so the wrench
 keeps its direction instead of each thruster being clipped on its own.  Each thruster has a
 first-order lag u_dot = (u_cmd - u) / T, stepped exactly.  With no thrusters the vehicle
-takes its wrench as commanded (an ideal 6-dof actuator).
+takes its wrench as commanded (an ideal 6-dof actuator).  A thruster fault of the config
+(:mod:`uvms_pin.physics.faults`) changes what a thruster delivers, and, with
+``fault_knowledge: ideal``, the matrix the allocation uses.
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..config.fault_schema import FaultConfig
 from ..config.schema import ActuatorsConfig, ThrusterConfig
 from ..errors import ConfigError
+from .faults import ThrusterFaults
 from .thruster_models import ThrusterBank
 
 #: relative |B u - w| beyond which a QP allocation counts as saturated (DAQP solves to
@@ -123,13 +127,17 @@ class Actuators:
 
     Attributes:
         applied: the generalized force applied now, (6+n,).
-        thrust: the thrusters' current thrusts (p,).
+        thrust: the thrusts the thrusters' models produce now (p,).
+        delivered: the thrusts the vehicle receives (p,): :attr:`thrust` itself without
+            faults, else what :attr:`faults` leaves of it.
+        faults: the run's :class:`~uvms_pin.physics.faults.ThrusterFaults`, or None.
         saturation: (1,): 1.0 when the applied wrench is not the commanded one (scaled down
             to the limits, or the QP's nearest reachable wrench), else 0.0 (an array, so
             that the records copy it like the other channels).
     """
 
-    def __init__(self, config: ActuatorsConfig, nv: int) -> None:
+    def __init__(self, config: ActuatorsConfig, nv: int,
+                 faults: Sequence[FaultConfig] = ()) -> None:
         self.config = config
         self.nv = nv
         self.names = [t.name for t in config.thrusters]
@@ -174,6 +182,17 @@ class Actuators:
         self.limit = config.joint_torque_limit
         if self.limit is not None and self.limit <= 0:
             raise ConfigError(f"actuators.joint_torque_limit: expected > 0, got {self.limit}.")
+        self._fault_events = tuple(faults)
+        self._knows_faults = config.fault_knowledge == "ideal"
+        self._start_faults()
+
+    def _start_faults(self) -> None:
+        """No fault yet; the allocation on the whole of B."""
+        faults = ThrusterFaults(self._fault_events, self.names)
+        self.faults = faults if faults else None
+        self.delivered = self.thrust if self.faults is None else np.zeros(self._n)
+        self._alloc_B, self._alloc_pinv = self.B, self.B_pinv
+        self._held_wrench = np.zeros(6)
 
     @property
     def saturated(self) -> bool:
@@ -190,24 +209,27 @@ class Actuators:
         self.saturation[0] = 0.0
         if self.bank is not None:
             self.bank.reset()
+        self._start_faults()
 
     def _allocate(self, wrench: np.ndarray) -> None:
         """Thrusts for ``wrench`` into :attr:`command`, scaled down as a whole if needed."""
         command = self.command
-        np.matmul(self.B_pinv, wrench, out=command)
+        if self._knows_faults and self.faults is not None:
+            wrench = wrench - self._held_wrench     # what the stuck thrusters do not give
+        np.matmul(self._alloc_pinv, wrench, out=command)
         ratio = self._limit_ratio()
         if self._qp and ratio > 1.0 + 1e-12:
             # B^+ w produces w exactly (B has rank 6) with the least thrust; only when it
             # breaks a limit is the bounded least-squares QP needed
             from qpsolvers import solve_ls
 
-            u = solve_ls(self.B, wrench, lb=-self.max_reverse_thrust, ub=self.max_thrust,
+            u = solve_ls(self._alloc_B, wrench, lb=-self.max_reverse_thrust, ub=self.max_thrust,
                          solver="daqp")
             if u is not None:
                 command[:] = u
                 # within its limits, B u is the wrench nearest to the command: saturated
                 # when it is not the command itself
-                miss = float(np.linalg.norm(self.B @ command - wrench))
+                miss = float(np.linalg.norm(self._alloc_B @ command - wrench))
                 self.saturation[0] = 1.0 if miss > QP_WRENCH_TOL * (
                     1.0 + float(np.linalg.norm(wrench))) else 0.0
                 ratio = self._limit_ratio()
@@ -249,7 +271,7 @@ class Actuators:
                 self.bank.set_thrust(self.command)
             if not self.has_lag:
                 self.thrust[:] = self.command if self.bank is None else self.bank.thrust
-                np.matmul(self.B, self.thrust, out=applied[:6])
+                self._apply_thrust()
         else:
             applied[:6] = tau[:6]
         if self.limit is None:
@@ -266,7 +288,7 @@ class Actuators:
         if self.bank is not None:
             self.version += 1
             self.bank.step(dt, out=self.thrust)
-            np.matmul(self.B, self.thrust, out=self.applied[:6])
+            self._apply_thrust()
             return
         if dt != self._decay_dt:
             with np.errstate(divide="ignore"):
@@ -278,4 +300,25 @@ class Actuators:
         self.thrust -= self.command
         self.thrust *= self._decay
         self.thrust += self.command
-        np.matmul(self.B, self.thrust, out=self.applied[:6])
+        self._apply_thrust()
+
+    def _apply_thrust(self) -> None:
+        """The vehicle's wrench B u from the delivered thrusts (eq. 7)."""
+        if self.faults is not None:
+            self.faults.deliver(self.thrust, self.delivered)
+        np.matmul(self.B, self.delivered, out=self.applied[:6])
+
+    def set_time(self, t: float) -> None:
+        """Start and end the thruster faults of the events at t (called at every instant
+        of a run with faults): what the thrusters deliver, and, with ``fault_knowledge:
+        ideal``, the allocation, which takes the next command anew."""
+        if self.faults is None or not self.faults.update(t, self.delivered):
+            return
+        if self._knows_faults:  # the pseudoinverse over the working columns; 0 for the rest
+            self._alloc_B, self._held_wrench = self.faults.known_allocation(self.B)
+            working = np.flatnonzero(self._alloc_B.any(axis=0))
+            self._alloc_pinv = np.zeros_like(self.B_pinv)
+            self._alloc_pinv[working] = np.linalg.pinv(self._alloc_B[:, working])
+        self._last_command = None
+        self.version += 1
+        self._apply_thrust()

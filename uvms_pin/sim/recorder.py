@@ -41,6 +41,11 @@ def _modelled(system) -> bool:
     return any(t.model != "ideal" for t in system.config.system.actuators.thrusters)
 
 
+def _thruster_faults(system) -> bool:
+    # the rule of Actuators: a ThrusterFaults when a fault event is on a thruster
+    return any(f.component == "thruster" for f in system.config.faults)
+
+
 def _n_thrusters(system) -> int:
     return len(system.config.system.actuators.thrusters)
 
@@ -58,7 +63,7 @@ RUN_CHANNELS: tuple[Channel, ...] = (
     Channel("f_measured", lambda s: (3,), "data.force_sensor.reading"),
     Channel("tau", lambda s: (s.nv,), "tau_command"),
     Channel("tau_applied", lambda s: (s.nv,), "data.actuators.applied"),
-    Channel("thrust", lambda s: (_n_thrusters(s),), "data.actuators.thrust"),
+    Channel("thrust", lambda s: (_n_thrusters(s),), "data.actuators.delivered"),
     Channel("thrust_saturated", lambda s: (1,), "data.actuators.saturation"),
     Channel("current", lambda s: (3,), "data.current.velocity"),
     # thrusters with a model (uvms_pin.physics.thruster_models): their commands (PWM [us] or -1..1,
@@ -67,6 +72,9 @@ RUN_CHANNELS: tuple[Channel, ...] = (
             "data.actuators.bank.command"),
     Channel("thruster_current", lambda s: (_n_thrusters(s),) if _modelled(s) else None,
             "data.actuators.bank.current"),
+    # a run with thruster faults: each thruster's fault code (0 healthy; physics.faults)
+    Channel("thruster_fault", lambda s: (_n_thrusters(s),) if _thruster_faults(s) else None,
+            "data.actuators.faults.codes"),
 )
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import math
 import os
@@ -18,6 +19,7 @@ import numpy as np
 
 from ..errors import ResultFileError
 from ..physics import kinematics as kin
+from ..physics.faults import FAULT_CODES
 
 if TYPE_CHECKING:
     from ..config import SimulationConfig
@@ -201,6 +203,10 @@ def result_from_records(system: System, cfg: SimulationConfig, control_period: f
         "thrust_limits": {"forward": actuators.max_thrust.tolist(),
                           "reverse": actuators.max_reverse_thrust.tolist()},
         "thruster_models": [t.model for t in system.config.system.actuators.thrusters],
+        # the config's fault events, and what the codes of the thruster_fault array mean
+        "faults": [dataclasses.asdict(f) for f in system.config.faults],
+        "thruster_fault_codes": {"0": "healthy", **{str(code): kind for kind, code
+                                                      in FAULT_CODES.items()}},
         "joints": list(system.uvms.joint_names), "dt": cfg.dt,
         "control_period": control_period,
         # [s] simulated time with the thrust command scaled down to the thrusters' limits,

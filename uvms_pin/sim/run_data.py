@@ -6,7 +6,8 @@ one :class:`RunData` per run, so two runs on one System never see each other:
 
 * ``contact_state``: where the planes are now (a floor may step down);
 * ``current``: the ocean current's state (its Gauss-Markov speed and generator);
-* ``actuators``: the thrusters' lag states and the applied generalized force;
+* ``actuators``: the thrusters' lag states, their faults and the applied generalized
+  force;
 * ``force_sensor``, ``state_sensor``: filters, sample clocks and noise generators;
 * ``integrator``: the scheme and its cache, with an evaluation workspace
   (Pinocchio data, hydrodynamic scratch) that nothing else uses, on the System's
@@ -55,7 +56,7 @@ class RunData:
         sysc = system.config.system
         contact_state = system.contacts.new_state()
         current = Current(sysc.current)
-        actuators = Actuators(sysc.actuators, system.nv)
+        actuators = Actuators(sysc.actuators, system.nv, system.config.faults)
         workspace = system.dynamics_model.create_data(contact_state)  # shared constants
         integrator = integrator_cls(StepDynamics(workspace, actuators, current))
         return cls(contact_state, current, actuators, ForceSensor(sysc.sensors.force),

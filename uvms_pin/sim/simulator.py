@@ -236,6 +236,8 @@ class Run:
         q, v = self.q, self.v
         if data.contact_state.moves:
             data.contact_state.set_time(t)
+        if data.actuators.faults is not None:
+            data.actuators.set_time(t)
         control = k % self.control_every == 0
         record = k % self.record_every == 0 and self.k_record < self.n_records
         sensor = data.force_sensor

@@ -1,0 +1,170 @@
+"""Thruster faults (issue 28): each kind changes exactly what the thruster delivers, the
+allocation that knows reallocates over the healthy ones, and a bad fault is refused."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from uvms_pin.config import FaultConfig
+from uvms_pin.errors import ConfigError
+from uvms_pin.loading.config_loader import load_config
+from uvms_pin.physics.actuators import Actuators
+from uvms_pin.physics.faults import FAULT_CODES
+
+from ..conftest import CONFIGS
+
+NV = 10            # BlueROV2 Heavy + Alpha 5: 6 + 4
+#: a hover-sized wrench [N, N m] that eight T200s reach with margin, and another
+WRENCH = np.array([4.0, -1.5, 2.0, 0.3, -0.2, 0.4])
+WRENCH_2 = np.array([-2.0, 3.0, -1.0, -0.1, 0.3, -0.2])
+#: the allocation is a pseudoinverse product and one B product: a few roundings of
+#: O(10 N) numbers
+ATOL = 1e-12
+
+
+def _ideal_thrusters():
+    """The BlueROV2 Heavy's eight thrusters, ideal (thrust as allocated, no lag)."""
+    actuators = load_config(CONFIGS / "bluerov2_heavy.yaml").system.actuators
+    return dataclasses.replace(actuators, thrusters=tuple(
+        dataclasses.replace(t, model="ideal", time_constant=0.0) for t in actuators.thrusters))
+
+
+def _actuators(kind, knowledge="none", factor=None, start=1.0, end=None, name="t3"):
+    config = dataclasses.replace(_ideal_thrusters(), fault_knowledge=knowledge)
+    fault = FaultConfig("thruster", name, kind, start, end, factor)
+    return Actuators(config, NV, (fault,))
+
+
+def _command(actuators, wrench):
+    actuators.set_command(np.concatenate([wrench, np.zeros(NV - 6)]))
+
+
+def test_off_gives_a_zero_column():
+    act = _actuators("off")
+    act.set_time(0.0)
+    _command(act, WRENCH)
+    healthy = act.delivered.copy()
+    act.set_time(1.0)
+    i = act.names.index("t3")
+    assert act.delivered[i] == 0.0 and act.thrust[i] == healthy[i] != 0.0
+    others = [k for k in range(8) if k != i]
+    np.testing.assert_allclose(act.applied[:6], act.B[:, others] @ healthy[others],
+                               rtol=0, atol=ATOL)
+    assert act.faults.codes.tolist() == [0, 0, FAULT_CODES["off"], 0, 0, 0, 0, 0]
+
+
+def test_stuck_holds_the_thrust_it_had_when_it_stuck():
+    act = _actuators("stuck")
+    _command(act, WRENCH)
+    i = act.names.index("t3")
+    held = act.delivered[i]
+    act.set_time(1.0)
+    _command(act, WRENCH_2)
+    assert act.thrust[i] != held                       # it is commanded elsewhere...
+    assert act.delivered[i] == held                    # ...and delivers what it had
+    act.set_time(2.0)
+    _command(act, WRENCH)
+    assert act.delivered[i] == held
+
+
+def test_efficiency_scales_the_thrust():
+    act = _actuators("efficiency", factor=0.4)
+    act.set_time(1.0)
+    _command(act, WRENCH)
+    i = act.names.index("t3")
+    assert act.delivered[i] == 0.4 * act.thrust[i]
+    others = [k for k in range(8) if k != i]
+    np.testing.assert_array_equal(act.delivered[others], act.thrust[others])
+
+
+def test_reversed_delivers_the_opposite():
+    act = _actuators("reversed")
+    act.set_time(1.0)
+    _command(act, WRENCH)
+    i = act.names.index("t3")
+    assert act.thrust[i] != 0.0 and act.delivered[i] == -act.thrust[i]
+
+
+def test_a_fault_ends_at_its_end_and_only_then():
+    act = _actuators("off", start=1.0, end=2.0)
+    _command(act, WRENCH)
+    i = act.names.index("t3")
+    for t, off in ((0.999, False), (1.0, True), (1.999, True), (2.0, False)):
+        act.set_time(t)
+        assert (act.delivered[i] == 0.0) == off, t
+    np.testing.assert_array_equal(act.delivered, act.thrust)
+
+
+def test_a_fault_that_starts_changes_the_inputs_version():
+    """The integrators keep their acceleration while the version holds (Verlet's cache)."""
+    act = _actuators("off")
+    _command(act, WRENCH)
+    before = act.version
+    act.set_time(0.5)
+    assert act.version == before                       # nothing started
+    act.set_time(1.0)
+    assert act.version > before
+
+
+@pytest.mark.parametrize("kind, factor", [("off", None), ("stuck", None),
+                                          ("efficiency", 0.3), ("reversed", None)])
+def test_an_allocation_that_knows_gives_the_commanded_wrench(kind, factor):
+    """fault_knowledge ideal: the pseudoinverse of B diag(g) (the failed column removed,
+    a weak one scaled, a reversed one negated; a stuck one's wrench taken off first) still
+    produces the command, which seven thrusters of this layout can (B keeps rank 6)."""
+    known = _actuators(kind, "ideal", factor)
+    blind = _actuators(kind, "none", factor)
+    for act in (known, blind):
+        _command(act, WRENCH_2)
+        act.set_time(1.0)
+        _command(act, WRENCH)
+    np.testing.assert_allclose(known.applied[:6], WRENCH, rtol=0, atol=1e-9)
+    assert np.max(np.abs(blind.applied[:6] - WRENCH)) > 0.1
+    if kind in ("off", "stuck"):          # no thrust is asked of a thruster known failed
+        assert known.command[known.names.index("t3")] == 0.0
+
+
+def test_a_run_records_the_faults_and_the_delivered_thrust(tmp_path):
+    from uvms_pin.runner import build_simulator
+
+    result = build_simulator(CONFIGS / "bluerov2_alpha5_hover_thruster_lost.yaml").run(
+        duration=11.0)
+    i = result.meta["thrusters"].index("t3")
+    codes = result.arrays["thruster_fault"][:, i]
+    after = result.t >= 10.0
+    assert set(codes[after]) == {FAULT_CODES["off"]} and set(codes[~after]) == {0.0}
+    assert np.all(result.thrust[after, i] == 0.0) and np.any(result.thrust[~after, i] != 0)
+    assert result.meta["thruster_fault_codes"]["1"] == "off"
+    assert result.meta["faults"][0]["name"] == "t3"
+
+
+# ----------------------------------------------------------------------------- bad faults
+def _config(faults, duration=5.0):
+    raw = {"extends": str(CONFIGS / "bluerov2_heavy.yaml"), "faults": faults,
+           "simulation": {"duration": duration}}
+    return raw
+
+
+@pytest.mark.parametrize("fault, message", [
+    ({"name": "t33", "kind": "off", "start": 1.0}, r"faults\[0\]\.name.*Did you mean 't3'"),
+    ({"name": "t3", "kind": "off", "start": 6.0}, r"faults\[0\]\.start.*0 to .* 5 s"),
+    ({"name": "t3", "kind": "off", "start": 2.0, "end": 1.0}, r"faults\[0\]\.end.*after"),
+    ({"name": "t3", "kind": "efficiency", "factor": 1.5, "start": 1.0},
+     r"faults\[0\]\.factor.*0 to 1"),
+    ({"name": "t3", "kind": "efficiency", "start": 1.0}, r"faults\[0\]\.factor.*0 to 1"),
+    ({"name": "t3", "kind": "reversed", "factor": 0.5, "start": 1.0},
+     r"faults\[0\]\.factor.*only an 'efficiency'"),
+    ({"name": "t3", "kind": "stuk", "start": 1.0}, r"faults\[0\]\.kind.*Did you mean 'stuck'"),
+    ({"name": "t3", "kind": False, "start": 1.0}, r"in quotes, e\.g\. kind: \"off\""),
+    ({"name": "t3", "kind": "off", "start": 1.0, "when": 2}, r"unknown key 'faults\[0\]\.when'"),
+])
+def test_a_bad_fault_is_a_config_error_that_names_it(tmp_path, fault, message):
+    import yaml
+
+    path = tmp_path / "faulty.yaml"
+    path.write_text(yaml.safe_dump(_config([{"component": "thruster", **fault}])))
+    with pytest.raises(ConfigError, match=message):
+        load_config(path)
