@@ -34,7 +34,7 @@ def _ideal_thrusters():
 
 def _actuators(kind, knowledge="none", factor=None, start=1.0, end=None, name="t3"):
     config = dataclasses.replace(_ideal_thrusters(), fault_knowledge=knowledge)
-    fault = FaultConfig("thruster", name, kind, start, end, factor)
+    fault = FaultConfig("thruster", kind, start, end, name=name, factor=factor)
     return Actuators(config, NV, (fault,))
 
 
@@ -166,5 +166,61 @@ def test_a_bad_fault_is_a_config_error_that_names_it(tmp_path, fault, message):
 
     path = tmp_path / "faulty.yaml"
     path.write_text(yaml.safe_dump(_config([{"component": "thruster", **fault}])))
+    with pytest.raises(ConfigError, match=message):
+        load_config(path)
+
+
+# ----------------------------------------------------------------------------- force sensor
+def _sensor(kind, value=None, start=1.0, end=2.0):
+    from uvms_pin.config import ForceSensorConfig
+    from uvms_pin.physics.sensors import ForceSensor
+
+    config = ForceSensorConfig(rate_hz=100.0)
+    return ForceSensor(config, (FaultConfig("force_sensor", kind, start, end, value=value),))
+
+
+def _sample(sensor, t, force):
+    sensor.update(t, np.asarray(force, dtype=float))
+    return sensor.reading.copy(), float(sensor.valid[0])
+
+
+def test_a_dropout_holds_the_last_value_and_is_not_valid():
+    sensor = _sensor("dropout")
+    reading, valid = _sample(sensor, 0.99, [0.0, 0.0, 5.0])
+    assert valid == 1.0
+    for t in (1.0, 1.5, 1.99):
+        held, valid = _sample(sensor, t, [0.0, 0.0, 9.0])
+        np.testing.assert_array_equal(held, reading)
+        assert valid == 0.0
+    back, valid = _sample(sensor, 2.0, [0.0, 0.0, 9.0])
+    np.testing.assert_array_equal(back, [0.0, 0.0, 9.0])
+    assert valid == 1.0
+
+
+def test_a_bias_adds_its_value_while_it_lasts():
+    sensor = _sensor("bias", value=(1.0, -2.0, 0.5))
+    before, _ = _sample(sensor, 0.5, [0.0, 0.0, 10.0])
+    during, valid = _sample(sensor, 1.5, [0.0, 0.0, 10.0])
+    after, _ = _sample(sensor, 2.5, [0.0, 0.0, 10.0])
+    np.testing.assert_array_equal(before, [0.0, 0.0, 10.0])
+    np.testing.assert_array_equal(during, [1.0, -2.0, 10.5])
+    np.testing.assert_array_equal(after, [0.0, 0.0, 10.0])
+    assert valid == 1.0
+
+
+@pytest.mark.parametrize("fault, message", [
+    ({"component": "force_sensor", "kind": "bias", "start": 1.0}, r"faults\[0\]\.value"),
+    ({"component": "force_sensor", "kind": "off", "start": 1.0},
+     r"faults\[0\]\.kind.*a fault of a force_sensor: one of \['dropout', 'bias'\]"),
+    ({"component": "force_sensor", "kind": "dropout", "name": "t3", "start": 1.0},
+     r"faults\[0\]\.name.*no name"),
+    ({"component": "thruster", "name": "t3", "kind": "dropout", "start": 1.0},
+     r"faults\[0\]\.kind.*a fault of a thruster"),
+])
+def test_a_bad_sensor_fault_is_a_config_error_that_names_it(tmp_path, fault, message):
+    import yaml
+
+    path = tmp_path / "faulty.yaml"
+    path.write_text(yaml.safe_dump(_config([fault])))
     with pytest.raises(ConfigError, match=message):
         load_config(path)

@@ -1,13 +1,21 @@
 """The ``faults:`` section of a config: events that break a part of the system during a run.
 
 Each event names the part, what goes wrong and when (``start``, and optionally ``end``; no
-``end`` lasts to the run's end).  Thruster faults act on the thrust the thruster delivers,
-in the physics (:mod:`uvms_pin.physics.faults`), never in the controller:
+``end`` lasts to the run's end).  Faults act in the physics or in the sensor, never in the
+controller (:mod:`uvms_pin.physics.faults`, :mod:`uvms_pin.physics.sensors`).
+
+A ``thruster`` (``name``: one of system.actuators.thrusters) acts on the thrust it delivers:
 
 * ``off``: it delivers no thrust;
 * ``stuck``: it keeps delivering the thrust it had when the fault started;
 * ``efficiency``: it delivers ``factor`` (0 to 1) of its thrust (a fouled propeller);
 * ``reversed``: it delivers the opposite of its thrust (a wiring mistake).
+
+The ``force_sensor`` (no ``name``) misreads the contact force:
+
+* ``dropout``: no sample; the reading holds its last value and the measurement says it is
+  not valid (``Measurement.force_valid``);
+* ``bias``: ``value`` [N] (3, inertial axes) is added to every sample.
 
 Whether the thruster allocation knows of a fault is ``system.actuators.fault_knowledge``.
 This module reads nothing and checks nothing: :mod:`uvms_pin.loading.checks` checks values.
@@ -22,13 +30,20 @@ from dataclasses import dataclass
 THRUSTER_FAULTS = ("off", "stuck", "efficiency", "reversed")
 
 
+#: what can go wrong with the force sensor
+FORCE_SENSOR_FAULTS = ("dropout", "bias")
+#: the kinds of fault of each component
+FAULT_KINDS = {"thruster": THRUSTER_FAULTS, "force_sensor": FORCE_SENSOR_FAULTS}
+
+
 @dataclass(frozen=True)
 class FaultConfig:
     """One fault event (see the module docstring)."""
 
-    component: typing.Literal["thruster"]       # the kind of part that fails
-    name: str                                    # its name: system.actuators.thrusters[].name
-    kind: typing.Literal["off", "stuck", "efficiency", "reversed"]
+    component: typing.Literal["thruster", "force_sensor"]   # the kind of part that fails
+    kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias"]
     start: float                                 # [s] when it starts
     end: float | None = None                     # [s] when it ends; null: at the run's end
+    name: str | None = None                      # a thruster's name (the sensor has none)
     factor: float | None = None                  # efficiency: the fraction of thrust, 0..1
+    value: tuple[float, float, float] | None = None   # bias: [N], inertial axes

@@ -86,8 +86,9 @@ class _ExplicitForce(ForceScheme):
     def _pid_terms(self, measurement, x_dot: np.ndarray, f_desired: np.ndarray,
                    dt: float) -> tuple[list[float], list[float], list[float]]:
         """(f~, f_dot estimate, int f~) as lists, after updating the contact state and the
-        integral.  Scalar math on purpose: these are 3-vectors, where NumPy's per-call
-        overhead would dominate."""
+        integral (frozen while the measurement is not valid: a force-sensor dropout, whose
+        held reading the contact state follows).  Scalar math on purpose: these are
+        3-vectors, where NumPy's per-call overhead would dominate."""
         fd = f_desired.tolist()
         if fd != self._fd_list:
             self._set_direction(f_desired)
@@ -95,7 +96,9 @@ class _ExplicitForce(ForceScheme):
         nx, ny, nz = self._n_list
         self._update_contact(fx * nx + fy * ny + fz * nz)
         err = [fd[0] - fx, fd[1] - fy, fd[2] - fz]
-        if self.in_contact or not self.params.reset_integrator:
+        if not measurement.force_valid:  # a sensor dropout: the held reading is not news
+            integral = self.integral.tolist()
+        elif self.in_contact or not self.params.reset_integrator:
             integral = [i + e * dt for i, e in zip(self.integral.tolist(), err, strict=True)]
         else:
             integral = [0.0, 0.0, 0.0]  # eq. 31: no force along f_d -> reset the integrator

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..config.fault_schema import FAULT_KINDS
 from ..config.goal_schema import check_goals
 from ..config.schema import (
     Config,
@@ -265,16 +266,24 @@ def _check_control(control: ControlConfig, system: SystemConfig, source: str) ->
 
 
 def _check_faults(cfg: Config, source: str) -> None:
-    """Each fault names a thruster the config has, starts within the run, ends after it
-    starts, and carries a factor exactly when it is an efficiency fault (0 to 1)."""
+    """Each fault is a kind its component has, names a thruster the config has (a
+    thruster's), starts within the run, ends after it starts, and carries a factor (an
+    efficiency's, 0 to 1) or a value (a bias's) exactly when its kind takes one."""
     thrusters = [t.name for t in cfg.system.actuators.thrusters]
     for i, fault in enumerate(cfg.faults):
         key = f"faults[{i}]"
-        if fault.name not in thrusters:
+        kinds = FAULT_KINDS[fault.component]
+        if fault.kind not in kinds:
+            raise _bad(source, f"{key}.kind", fault.kind, f"a fault of a {fault.component}: "
+                       f"one of {list(kinds)}")
+        if fault.component == "thruster" and fault.name not in thrusters:
             raise ConfigError(
                 f"{source}: key '{key}.name' is {fault.name!r}, which is not a thruster of "
-                f"this config.{close_matches(fault.name, thrusters)} Expected one of "
+                f"this config.{close_matches(str(fault.name), thrusters)} Expected one of "
                 f"system.actuators.thrusters' names: {thrusters or 'none (the list is empty)'}.")
+        if fault.component != "thruster" and fault.name is not None:
+            raise _bad(source, f"{key}.name", fault.name, f"no name: the {fault.component} "
+                       "is the only one")
         if not (math.isfinite(fault.start) and 0.0 <= fault.start <= cfg.simulation.duration):
             raise _bad(source, f"{key}.start", fault.start, "a time in the run: 0 to "
                        f"simulation.duration = {cfg.simulation.duration:g} s")
@@ -288,3 +297,10 @@ def _check_faults(cfg: Config, source: str) -> None:
         elif fault.factor is not None:
             raise _bad(source, f"{key}.factor", fault.factor, f"no factor: only an "
                        f"'efficiency' fault has one (this one is '{fault.kind}')")
+        if fault.kind == "bias":
+            if fault.value is None or not all(math.isfinite(v) for v in fault.value):
+                raise _bad(source, f"{key}.value", fault.value, "the bias [N]: 3 finite "
+                           "numbers, inertial axes")
+        elif fault.value is not None:
+            raise _bad(source, f"{key}.value", _fmt(fault.value), f"no value: only a 'bias' "
+                       f"fault has one (this one is '{fault.kind}')")

@@ -2,17 +2,21 @@
 
 The force sensor samples the true contact force f (eq. 11, inertial axes) at its own rate,
 adds a constant bias and white noise, and low-pass filters it with a first-order filter of
-cut-off ``cutoff_hz`` (exact discretisation).  State measurement adds white noise to
-eta, nu and qdot.  All randomness comes from seeded generators: a run is reproducible
-bit for bit.
+cut-off ``cutoff_hz`` (exact discretisation).  A config's force-sensor faults
+(:mod:`uvms_pin.config.fault_schema`) act here: a ``dropout`` takes no sample (the reading
+holds, :attr:`ForceSensor.valid` is 0), a ``bias`` fault adds its value to each sample.
+State measurement adds white noise to eta, nu and qdot.  All randomness comes from seeded
+generators: a run is reproducible bit for bit.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
+from ..config.fault_schema import FaultConfig
 from ..config.schema import ForceSensorConfig, StateSensorConfig
 from ..errors import SensorError
 
@@ -22,21 +26,29 @@ class ForceSensor:
 
     Attributes:
         reading: the latest filtered reading [N], shape (3,).
+        valid: (1,): 1.0 while the sensor delivers samples, 0.0 in a dropout (its reading
+            then holds the last sample's value).
     """
 
-    def __init__(self, config: ForceSensorConfig) -> None:
+    def __init__(self, config: ForceSensorConfig, faults: Sequence[FaultConfig] = ()) -> None:
         if config.rate_hz <= 0:
             raise SensorError(f"sensors.force.rate_hz: expected > 0, got {config.rate_hz}.")
         self.config = config
         self.period = 1.0 / config.rate_hz
         self.bias = np.asarray(config.bias, dtype=float)
         self.ideal = not (config.noise_std > 0 or config.cutoff_hz or np.any(self.bias))
+        #: (kind, start, end, bias) of each force-sensor fault event
+        self.faults = tuple((f.kind, float(f.start), math.inf if f.end is None else f.end,
+                             None if f.value is None else np.asarray(f.value, dtype=float))
+                            for f in faults if f.component == "force_sensor")
+        self.valid = np.ones(1)
         self.reset()
 
     def reset(self) -> None:
         self.rng = np.random.default_rng(self.config.seed)
         self.reading = np.zeros(3)
         self.next_sample = 0.0
+        self.valid[0] = 1.0
 
     def due(self, t: float) -> bool:
         """Whether a sample is due at t (then :meth:`update` takes one)."""
@@ -51,6 +63,10 @@ class ForceSensor:
         if not math.isfinite(float(true_force.sum())):
             raise SensorError(f"force sensor at t = {t:.4f} s read {true_force.tolist()}; "
                               "expected finite forces.")
+        if self.faults:
+            true_force = self._faulty(t, true_force)
+            if true_force is None:         # a dropout: no sample, the reading holds
+                return
         if self.ideal:
             self.reading[:] = true_force
             return
@@ -62,6 +78,20 @@ class ForceSensor:
             self.reading += alpha * (raw - self.reading)
         else:
             self.reading = raw
+
+
+    def _faulty(self, t: float, true_force: np.ndarray) -> np.ndarray | None:
+        """The force this sample reads under the faults active at t; None in a dropout."""
+        force = true_force
+        for kind, start, end, bias in self.faults:
+            if not start <= t < end:
+                continue
+            if kind == "dropout":
+                self.valid[0] = 0.0
+                return None
+            force = force + bias
+        self.valid[0] = 1.0
+        return force
 
 
 class StateSensor:

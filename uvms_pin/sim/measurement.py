@@ -30,12 +30,15 @@ class Measurement:
             frame), (6+n,).
         force: measured contact force f (eq. 11): the force the end-effector exerts on the
             environment, inertial axes [N], (3,).  The force sensor's reading at t.
+        force_valid: False while the force sensor is in a dropout (a config's faults:):
+            ``force`` is then the last reading it took, held.
     """
 
     t: float
     q_pin: np.ndarray
     v: np.ndarray
     force: np.ndarray
+    force_valid: bool = True
 
 
 class Controller(ABC):

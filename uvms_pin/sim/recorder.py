@@ -46,6 +46,10 @@ def _thruster_faults(system) -> bool:
     return any(f.component == "thruster" for f in system.config.faults)
 
 
+def _sensor_faults(system) -> bool:
+    return any(f.component == "force_sensor" for f in system.config.faults)
+
+
 def _n_thrusters(system) -> int:
     return len(system.config.system.actuators.thrusters)
 
@@ -75,6 +79,9 @@ RUN_CHANNELS: tuple[Channel, ...] = (
     # a run with thruster faults: each thruster's fault code (0 healthy; physics.faults)
     Channel("thruster_fault", lambda s: (_n_thrusters(s),) if _thruster_faults(s) else None,
             "data.actuators.faults.codes"),
+    # a run with force-sensor faults: 1 while the sensor samples, 0 in a dropout
+    Channel("force_valid", lambda s: (1,) if _sensor_faults(s) else None,
+            "data.force_sensor.valid"),
 )
 
 

@@ -59,7 +59,8 @@ class RunData:
         actuators = Actuators(sysc.actuators, system.nv, system.config.faults)
         workspace = system.dynamics_model.create_data(contact_state)  # shared constants
         integrator = integrator_cls(StepDynamics(workspace, actuators, current))
-        return cls(contact_state, current, actuators, ForceSensor(sysc.sensors.force),
+        force_sensor = ForceSensor(sysc.sensors.force, system.config.faults)
+        return cls(contact_state, current, actuators, force_sensor,
                    StateSensor(sysc.sensors.state, system.n_joints), integrator,
                    OutputProbe(system.model, system.contacts,
                                system.end_effector_frame, contact_state))

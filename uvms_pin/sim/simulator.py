@@ -299,7 +299,8 @@ class Run:
             q_meas = kin.paper_to_pin_q(eta_q[:6], eta_q[6:])
         else:
             q_meas, v_meas = q.copy(), v.copy()
-        return Measurement(t, q_meas, v_meas, data.force_sensor.reading.copy())
+        sensor = data.force_sensor
+        return Measurement(t, q_meas, v_meas, sensor.reading.copy(), sensor.valid[0] == 1.0)
 
     def _record(self, t: float) -> None:
         k_rec = self.k_record
