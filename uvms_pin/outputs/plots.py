@@ -22,6 +22,7 @@ import numpy as np
 
 from ..analysis.metrics import CONTACT_HYSTERESIS
 from ..sim.results import Result, atomic_path
+from .fault_marks import FaultSpan, fault_spans
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -38,6 +39,8 @@ MAX_TIMES_LISTED = 4
 #: line style of each kind of contact event
 EVENT_STYLES = {"first touch": "-", "lost": "--", "re-contact": ":"}
 #: colours of the planes' event lines (after the C0-C2 of the curves, not black)
+#: the shading and label of a fault's span (config faults:, issue 28)
+FAULT_COLOUR = "tab:red"
 PLANE_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray")
 
 #: figure -> (panels, event groups, time samples) it was made for (see _stacked_figure)
@@ -158,8 +161,8 @@ def _new_figure(t: np.ndarray, n: int, groups: Sequence[tuple[str, str, list[flo
 
 
 def _stacked_figure(t: np.ndarray, panels: Sequence[Panel], title: str,
-                    events: Sequence[ContactEvent] = (), figure: Figure | None = None
-                    ) -> Figure:
+                    events: Sequence[ContactEvent] = (), figure: Figure | None = None,
+                    faults: Sequence[FaultSpan] = ()) -> Figure:
     """Panels stacked over a shared time axis, the contact events on each (not saved).
 
     ``figure``, a figure this function returned before, is drawn into (its curves,
@@ -190,8 +193,24 @@ def _stacked_figure(t: np.ndarray, panels: Sequence[Panel], title: str,
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
                       fontsize=8)
+    _mark_faults(figure, faults)
     figure.suptitle(title, y=1 - 0.12 / figure.get_figheight(), va="top")
     return figure
+
+
+def _mark_faults(figure: Figure, faults: Sequence[FaultSpan]) -> None:
+    """Shade each fault's span on every panel and name it on the top one (issue 28)."""
+    for ax in figure.axes:
+        for artist in [*ax.patches, *ax.texts]:
+            if str(artist.get_gid()).startswith("fault:"):
+                artist.remove()
+        for span in faults:
+            ax.axvspan(span.start, span.end, color=FAULT_COLOUR, alpha=0.12, lw=0,
+                       zorder=0.5, gid=f"fault:{span.label}")
+    top = figure.axes[0]
+    for span in faults:
+        top.text(span.start, 0.98, f" {span.label}", transform=top.get_xaxis_transform(),
+                 color=FAULT_COLOUR, fontsize=8, va="top", gid=f"fault:{span.label}")
 
 
 def save_figure(fig: Figure, path: Path) -> Path:
@@ -215,7 +234,7 @@ def force_and_errors_figure(result: Result, title: str, figure: Figure | None = 
     return _stacked_figure(result.t, [
         Panel("contact force [N]", forces),
         Panel("end-effector error [cm]\ne = x_ref - x", errors),
-    ], title, contact_event_list(result), figure)
+    ], title, contact_event_list(result), figure, fault_spans(result))
 
 
 def configuration_figure(result: Result, title: str, figure: Figure | None = None) -> Figure:
@@ -229,7 +248,7 @@ def configuration_figure(result: Result, title: str, figure: Figure | None = Non
               (-10.0, 10.0), "\u00b110 deg band\n(roll, pitch)"),
         Panel("joint positions [deg]",
               [(np.degrees(q[:, k]), f"q_{k + 1}") for k in range(q.shape[1])]),
-    ], title, contact_event_list(result), figure)
+    ], title, contact_event_list(result), figure, fault_spans(result))
 
 
 def inputs_figure(result: Result, title: str, figure: Figure | None = None) -> Figure:
@@ -240,7 +259,7 @@ def inputs_figure(result: Result, title: str, figure: Figure | None = None) -> F
         Panel("vehicle moments [N m]", [(tau[:, 3 + k], n) for k, n in enumerate("KMN")]),
         Panel("joint torques [N m]",
               [(tau[:, 6 + k], f"tau_{k + 1}") for k in range(tau.shape[1] - 6)]),
-    ], title, contact_event_list(result), figure)
+    ], title, contact_event_list(result), figure, fault_spans(result))
 
 
 #: file name and builder of each figure, with the title's suffix

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import UvmsError
+from .fault_marks import fault_spans, faults_text
 from .meshcat_scene import (
     FORCE_SCALE,
     THRUST_SCALE,
@@ -239,6 +240,9 @@ def _caption(system: System, result: Result, force_scale: float, thrust_scale: f
     if thruster_frames(system):
         parts.append(f"thrust: cyan, 1 m per {1.0 / thrust_scale:.0f} N")
     parts.append("end-effector path: green")
+    faults = faults_text(fault_spans(result))
+    if faults:
+        parts.append(f"faults: {faults} (a thruster's arrow is what it delivers)")
     return "; ".join(parts) + ". Controls: Open Controls > Animations."
 
 
