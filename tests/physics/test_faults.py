@@ -224,3 +224,83 @@ def test_a_bad_sensor_fault_is_a_config_error_that_names_it(tmp_path, fault, mes
     path.write_text(yaml.safe_dump(_config([fault])))
     with pytest.raises(ConfigError, match=message):
         load_config(path)
+
+
+# ----------------------------------------------------------------------------- environment
+def _current(ramp=0.0, start=1.0, end=3.0, base=(0.2, 0.0, 0.0)):
+    from uvms_pin.config import CurrentConfig
+    from uvms_pin.physics.current import Current
+
+    gust = FaultConfig("current", "gust", start, end, value=(0.0, 0.5, 0.0), ramp_s=ramp)
+    return Current(CurrentConfig(velocity=base), (gust,))
+
+
+def _velocity_at(current, k: int, dt: float) -> list[float]:
+    """The current after k steps of dt (the run's instant k dt)."""
+    current.reset()
+    for _ in range(k):
+        current.step(dt)
+    return current.velocity.tolist()
+
+
+def test_a_step_gust_changes_the_current_at_its_instant():
+    current, dt = _current(), 0.005
+    assert not current.still_water and current.time_varying
+    assert _velocity_at(current, 199, dt) == [0.2, 0.0, 0.0]        # t = 0.995 s
+    assert _velocity_at(current, 200, dt) == [0.2, 0.5, 0.0]        # t = 1.0 s
+    assert _velocity_at(current, 599, dt) == [0.2, 0.5, 0.0]        # t = 2.995 s
+    assert _velocity_at(current, 600, dt) == [0.2, 0.0, 0.0]        # t = 3.0 s: over
+
+
+def test_a_ramped_gust_rises_linearly():
+    current, dt = _current(ramp=1.0), 0.005
+    np.testing.assert_allclose(_velocity_at(current, 300, dt), [0.2, 0.25, 0.0], atol=1e-15)
+    np.testing.assert_allclose(_velocity_at(current, 400, dt), [0.2, 0.5, 0.0], atol=1e-15)
+
+
+def test_a_moved_plane_shifts_at_its_start_and_back_at_its_end():
+    from uvms_pin.config import PlaneConfig
+    from uvms_pin.physics.contact import ContactModel
+
+    floor = PlaneConfig(name="floor", point=(0.0, 0.0, 3.0), normal=(0.0, 0.0, 1.0))
+    moved = FaultConfig("contact_plane", "moved", 2.0, 4.0, name="floor",
+                        value=(0.0, 0.0, 0.05))
+    model = ContactModel([floor], [0], (moved,))
+    offsets = np.zeros(1)
+    for t, depth in ((1.999, 3.0), (2.0, 3.05), (3.999, 3.05), (4.0, 3.0)):
+        model.offsets_at(t, offsets)
+        assert offsets[0] == pytest.approx(depth, abs=1e-15), t
+
+
+@pytest.mark.parametrize("fault, message", [
+    ({"component": "current", "kind": "gust", "start": 1.0}, r"faults\[0\]\.value.*m/s"),
+    ({"component": "current", "kind": "gust", "value": [0, 1, 0], "ramp_s": -1.0,
+      "start": 1.0}, r"faults\[0\]\.ramp_s.*>= 0"),
+    ({"component": "thruster", "name": "t3", "kind": "off", "ramp_s": 2.0, "start": 1.0},
+     r"faults\[0\]\.ramp_s.*only a 'gust'"),
+    ({"component": "contact_plane", "name": "flor", "kind": "moved", "value": [0, 0, 0.1],
+      "start": 1.0}, r"faults\[0\]\.name.*not a contact plane.*Did you mean 'floor'"),
+])
+def test_a_bad_environment_fault_is_a_config_error(tmp_path, fault, message):
+    import yaml
+
+    raw = _config([fault])
+    raw["system"] = {"contacts": [{"name": "floor", "point": [0, 0, 3], "normal": [0, 0, 1]}]}
+    path = tmp_path / "faulty.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError, match=message):
+        load_config(path)
+
+
+def test_a_run_records_the_gust_in_its_current(tmp_path):
+    import yaml
+
+    from uvms_pin.runner import build_simulator
+
+    raw = _config([{"component": "current", "kind": "gust", "value": [0.0, 0.3, 0.0],
+                    "start": 0.5}], duration=1.0)
+    path = tmp_path / "gust.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    result = build_simulator(path).run()
+    gusty = result.t >= 0.5
+    assert np.all(result.current[gusty, 1] == 0.3) and np.all(result.current[~gusty, 1] == 0)

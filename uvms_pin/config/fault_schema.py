@@ -17,6 +17,13 @@ The ``force_sensor`` (no ``name``) misreads the contact force:
   not valid (``Measurement.force_valid``);
 * ``bias``: ``value`` [N] (3, inertial axes) is added to every sample.
 
+The environment changes:
+
+* ``current`` ``gust``: ``value`` [m/s] (3, inertial axes) is added to the current, in a
+  step, or rising linearly over ``ramp_s`` seconds;
+* ``contact_plane`` ``moved`` (``name``: one of system.contacts): the plane shifts by
+  ``value`` [m] (inertial axes), and back at ``end``.
+
 Whether the thruster allocation knows of a fault is ``system.actuators.fault_knowledge``.
 This module reads nothing and checks nothing: :mod:`uvms_pin.loading.checks` checks values.
 """
@@ -33,17 +40,23 @@ THRUSTER_FAULTS = ("off", "stuck", "efficiency", "reversed")
 #: what can go wrong with the force sensor
 FORCE_SENSOR_FAULTS = ("dropout", "bias")
 #: the kinds of fault of each component
-FAULT_KINDS = {"thruster": THRUSTER_FAULTS, "force_sensor": FORCE_SENSOR_FAULTS}
+FAULT_KINDS = {"thruster": THRUSTER_FAULTS, "force_sensor": FORCE_SENSOR_FAULTS,
+               "current": ("gust",), "contact_plane": ("moved",)}
+#: the components whose faults name one of several parts
+NAMED = ("thruster", "contact_plane")
 
 
 @dataclass(frozen=True)
 class FaultConfig:
     """One fault event (see the module docstring)."""
 
-    component: typing.Literal["thruster", "force_sensor"]   # the kind of part that fails
-    kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias"]
+    component: typing.Literal["thruster", "force_sensor", "current", "contact_plane"]
+    kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias", "gust",
+                         "moved"]
     start: float                                 # [s] when it starts
     end: float | None = None                     # [s] when it ends; null: at the run's end
-    name: str | None = None                      # a thruster's name (the sensor has none)
+    name: str | None = None                      # a thruster's or a plane's name
     factor: float | None = None                  # efficiency: the fraction of thrust, 0..1
-    value: tuple[float, float, float] | None = None   # bias: [N], inertial axes
+    # bias [N], gust [m/s], moved [m]: inertial axes
+    value: tuple[float, float, float] | None = None
+    ramp_s: float = 0.0                          # gust: [s] its rise (0: a step)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..config.fault_schema import FAULT_KINDS
+from ..config.fault_schema import FAULT_KINDS, NAMED
 from ..config.goal_schema import check_goals
 from ..config.schema import (
     Config,
@@ -270,18 +270,23 @@ def _check_faults(cfg: Config, source: str) -> None:
     thruster's), starts within the run, ends after it starts, and carries a factor (an
     efficiency's, 0 to 1) or a value (a bias's) exactly when its kind takes one."""
     thrusters = [t.name for t in cfg.system.actuators.thrusters]
+    planes = [p.name for p in cfg.system.contacts]
     for i, fault in enumerate(cfg.faults):
         key = f"faults[{i}]"
         kinds = FAULT_KINDS[fault.component]
         if fault.kind not in kinds:
             raise _bad(source, f"{key}.kind", fault.kind, f"a fault of a {fault.component}: "
                        f"one of {list(kinds)}")
-        if fault.component == "thruster" and fault.name not in thrusters:
-            raise ConfigError(
-                f"{source}: key '{key}.name' is {fault.name!r}, which is not a thruster of "
-                f"this config.{close_matches(str(fault.name), thrusters)} Expected one of "
-                f"system.actuators.thrusters' names: {thrusters or 'none (the list is empty)'}.")
-        if fault.component != "thruster" and fault.name is not None:
+        if fault.component in NAMED:
+            names, where = ((thrusters, "system.actuators.thrusters") if fault.component ==
+                            "thruster" else (planes, "system.contacts"))
+            if fault.name not in names:
+                raise ConfigError(
+                    f"{source}: key '{key}.name' is {fault.name!r}, which is not a "
+                    f"{fault.component.replace('_', ' ')} of this config."
+                    f"{close_matches(str(fault.name), names)} Expected one of {where}' "
+                    f"names: {names or 'none (the list is empty)'}.")
+        elif fault.name is not None:
             raise _bad(source, f"{key}.name", fault.name, f"no name: the {fault.component} "
                        "is the only one")
         if not (math.isfinite(fault.start) and 0.0 <= fault.start <= cfg.simulation.duration):
@@ -297,10 +302,23 @@ def _check_faults(cfg: Config, source: str) -> None:
         elif fault.factor is not None:
             raise _bad(source, f"{key}.factor", fault.factor, f"no factor: only an "
                        f"'efficiency' fault has one (this one is '{fault.kind}')")
-        if fault.kind == "bias":
+        what = _VALUE_OF.get(fault.kind)
+        if what is not None:
             if fault.value is None or not all(math.isfinite(v) for v in fault.value):
-                raise _bad(source, f"{key}.value", fault.value, "the bias [N]: 3 finite "
-                           "numbers, inertial axes")
+                raise _bad(source, f"{key}.value", fault.value, f"{what}: 3 finite numbers, "
+                           "inertial axes")
         elif fault.value is not None:
-            raise _bad(source, f"{key}.value", _fmt(fault.value), f"no value: only a 'bias' "
-                       f"fault has one (this one is '{fault.kind}')")
+            raise _bad(source, f"{key}.value", _fmt(fault.value), f"no value: only a "
+                       f"{', '.join(map(repr, _VALUE_OF))} fault has one (this one is "
+                       f"'{fault.kind}')")
+        if fault.kind == "gust":
+            if not (math.isfinite(fault.ramp_s) and fault.ramp_s >= 0.0):
+                raise _bad(source, f"{key}.ramp_s", fault.ramp_s, "the gust's rise time "
+                           ">= 0 s (0: a step)")
+        elif fault.ramp_s != 0.0:
+            raise _bad(source, f"{key}.ramp_s", fault.ramp_s, "no ramp: only a 'gust' has one")
+
+
+#: the faults that carry a value, and what it is
+_VALUE_OF = {"bias": "the bias [N]", "gust": "the gust's velocity [m/s]",
+             "moved": "the plane's shift [m]"}

@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from ..config.fault_schema import FaultConfig
 from ..config.schema import PlaneConfig
 from ..errors import ConfigError
 from . import contact_kernel
@@ -38,10 +39,12 @@ class ContactModel:
         points: (n, 3) points x_e of the undeformed planes at t = 0, inertial axes [m].
         stiffness, damping: (n,) k [N/m] and c [N s/m].
         frame_ids: Pinocchio frame each plane acts on.
-        moves: (plane index, time [s], offset [m]) of the scheduled jumps.
+        moves: (plane index, time [s], offset [m]) of the scheduled jumps: the planes'
+            ``move_time`` and a config's ``contact_plane`` ``moved`` faults.
     """
 
-    def __init__(self, planes: Sequence[PlaneConfig], frame_ids: Sequence[int]) -> None:
+    def __init__(self, planes: Sequence[PlaneConfig], frame_ids: Sequence[int],
+                 faults: Sequence[FaultConfig] = ()) -> None:
         self.names = tuple(p.name for p in planes)
         if len(set(self.names)) != len(self.names):
             raise ConfigError(f"contacts: plane names must be unique, got {list(self.names)}.")
@@ -60,8 +63,15 @@ class ContactModel:
         self.stiffness = _frozen(np.array([p.stiffness for p in planes], dtype=float))
         self.damping = _frozen(np.array([p.damping for p in planes], dtype=float))
         self.frame_ids = tuple(int(f) for f in frame_ids)
-        self.moves = tuple((i, float(p.move_time), _frozen(np.asarray(p.move_offset, float)))
-                           for i, p in enumerate(planes) if p.move_time is not None)
+        moves = [(i, float(p.move_time), _frozen(np.asarray(p.move_offset, float)))
+                 for i, p in enumerate(planes) if p.move_time is not None]
+        for f in faults:            # a config's contact_plane faults: a shift, and back
+            if f.component == "contact_plane":
+                i, shift = self.names.index(f.name), np.asarray(f.value, float)
+                moves.append((i, float(f.start), _frozen(shift.copy())))
+                if f.end is not None:
+                    moves.append((i, float(f.end), _frozen(-shift)))
+        self.moves = tuple(moves)
 
     def offsets_at(self, t: float, out: np.ndarray) -> None:
         """n_i^T x_e,i(t) of every plane into ``out`` (n,), its scheduled moves applied."""

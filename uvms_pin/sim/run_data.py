@@ -55,7 +55,7 @@ class RunData:
         integrator_cls = integrator_class(config.integrator)
         sysc = system.config.system
         contact_state = system.contacts.new_state()
-        current = Current(sysc.current)
+        current = Current(sysc.current, system.config.faults)
         actuators = Actuators(sysc.actuators, system.nv, system.config.faults)
         workspace = system.dynamics_model.create_data(contact_state)  # shared constants
         integrator = integrator_cls(StepDynamics(workspace, actuators, current))

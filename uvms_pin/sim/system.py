@@ -52,7 +52,7 @@ class System:
         planes = config.system.contacts
         self.contacts = ContactModel(
             planes, [uvms.frame_id(p.frame) if p.frame else self.end_effector_frame
-                     for p in planes])
+                     for p in planes], config.faults)
         self.current_velocity = Current(config.system.current).velocity.copy()
         self.current_velocity.flags.writeable = False
         self.dynamics_model = DynamicsModel(self.model, self.hydro, self.contacts,
