@@ -304,3 +304,37 @@ def test_a_run_records_the_gust_in_its_current(tmp_path):
     result = build_simulator(path).run()
     gusty = result.t >= 0.5
     assert np.all(result.current[gusty, 1] == 0.3) and np.all(result.current[~gusty, 1] == 0)
+
+
+# ----------------------------------------------------------------------------- joints
+def test_a_torque_limited_joint_delivers_at_most_its_new_limit():
+    fault = FaultConfig("joint", "torque_limited", 1.0, 2.0, name="b", limit=2.0)
+    act = Actuators(_ideal_thrusters(), NV, (fault,), joint_names=("e", "d", "c", "b"))
+    assert act.has_faults and act.faults is None
+    tau = np.concatenate([WRENCH, [5.0, -5.0, 1.0, -7.0]])
+    act.set_command(tau)
+    np.testing.assert_array_equal(act.applied[6:], [5.0, -5.0, 1.0, -7.0])
+    version = act.version
+    act.set_time(1.0)
+    np.testing.assert_array_equal(act.applied[6:], [5.0, -5.0, 1.0, -2.0])
+    assert act.version > version                   # the integrator sees the new input
+    act.set_time(2.0)
+    np.testing.assert_array_equal(act.applied[6:], [5.0, -5.0, 1.0, -7.0])
+
+
+def test_a_fault_on_a_joint_the_model_lacks_is_named_when_the_system_loads(tmp_path):
+    import yaml
+
+    from uvms_pin.loading.system_loader import load_system
+
+    raw = _config([{"component": "joint", "name": "alpha_axis_bb", "kind": "torque_limited",
+                    "limit": 1.0, "start": 1.0}])
+    raw["extends"] = str(CONFIGS / "bluerov2_alpha5_hover.yaml")
+    path = tmp_path / "joint.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError, match=r"faults\[0\]\.name.*not a joint.*'alpha_axis_b'"):
+        load_system(path)
+    raw["faults"][0].pop("limit")
+    path.write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError, match=r"faults\[0\]\.limit.*> 0 N m"):
+        load_system(path)

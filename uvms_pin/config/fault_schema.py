@@ -17,6 +17,10 @@ The ``force_sensor`` (no ``name``) misreads the contact force:
   not valid (``Measurement.force_valid``);
 * ``bias``: ``value`` [N] (3, inertial axes) is added to every sample.
 
+A ``joint`` (``name``: one of the model's joints) loses torque:
+
+* ``torque_limited``: its actuator delivers at most ``limit`` [N m] either way.
+
 The environment changes:
 
 * ``current`` ``gust``: ``value`` [m/s] (3, inertial axes) is added to the current, in a
@@ -41,18 +45,19 @@ THRUSTER_FAULTS = ("off", "stuck", "efficiency", "reversed")
 FORCE_SENSOR_FAULTS = ("dropout", "bias")
 #: the kinds of fault of each component
 FAULT_KINDS = {"thruster": THRUSTER_FAULTS, "force_sensor": FORCE_SENSOR_FAULTS,
-               "current": ("gust",), "contact_plane": ("moved",)}
-#: the components whose faults name one of several parts
-NAMED = ("thruster", "contact_plane")
+               "joint": ("torque_limited",), "current": ("gust",), "contact_plane": ("moved",)}
+#: the components whose faults name one of several parts (the joints' names are the
+#: model's: checked when it is built)
+NAMED = ("thruster", "contact_plane", "joint")
 
 
 @dataclass(frozen=True)
 class FaultConfig:
     """One fault event (see the module docstring)."""
 
-    component: typing.Literal["thruster", "force_sensor", "current", "contact_plane"]
-    kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias", "gust",
-                         "moved"]
+    component: typing.Literal["thruster", "force_sensor", "joint", "current", "contact_plane"]
+    kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias",
+                         "torque_limited", "gust", "moved"]
     start: float                                 # [s] when it starts
     end: float | None = None                     # [s] when it ends; null: at the run's end
     name: str | None = None                      # a thruster's or a plane's name
@@ -60,3 +65,4 @@ class FaultConfig:
     # bias [N], gust [m/s], moved [m]: inertial axes
     value: tuple[float, float, float] | None = None
     ramp_s: float = 0.0                          # gust: [s] its rise (0: a step)
+    limit: float | None = None                   # torque_limited: [N m], > 0

@@ -277,7 +277,11 @@ def _check_faults(cfg: Config, source: str) -> None:
         if fault.kind not in kinds:
             raise _bad(source, f"{key}.kind", fault.kind, f"a fault of a {fault.component}: "
                        f"one of {list(kinds)}")
-        if fault.component in NAMED:
+        if fault.component == "joint":
+            if not fault.name:
+                raise _bad(source, f"{key}.name", fault.name, "the name of one of the "
+                           "model's joints")
+        elif fault.component in NAMED:
             names, where = ((thrusters, "system.actuators.thrusters") if fault.component ==
                             "thruster" else (planes, "system.contacts"))
             if fault.name not in names:
@@ -311,6 +315,13 @@ def _check_faults(cfg: Config, source: str) -> None:
             raise _bad(source, f"{key}.value", _fmt(fault.value), f"no value: only a "
                        f"{', '.join(map(repr, _VALUE_OF))} fault has one (this one is "
                        f"'{fault.kind}')")
+        if fault.kind == "torque_limited":
+            if fault.limit is None or not (math.isfinite(fault.limit) and fault.limit > 0):
+                raise _bad(source, f"{key}.limit", fault.limit, "the joint's new torque "
+                           "limit, > 0 N m")
+        elif fault.limit is not None:
+            raise _bad(source, f"{key}.limit", fault.limit, "no limit: only a "
+                       "'torque_limited' fault has one")
         if fault.kind == "gust":
             if not (math.isfinite(fault.ramp_s) and fault.ramp_s >= 0.0):
                 raise _bad(source, f"{key}.ramp_s", fault.ramp_s, "the gust's rise time "

@@ -35,6 +35,12 @@ def _check_against_model(cfg: Config, uvms: UvmsModel, label: str) -> None:
         raise ConfigError(f"{label}: key 'initial_state.joints_deg' has {len(joints)} entries "
                           f"{list(joints)}; expected {n} (one per joint: "
                           f"{', '.join(uvms.joint_names) or 'none'}) or [] for zeros.")
+    for i, fault in enumerate(cfg.faults):
+        if fault.component == "joint" and fault.name not in uvms.joint_names:
+            raise ConfigError(
+                f"{label}: key 'faults[{i}].name' is {fault.name!r}, which is not a joint of "
+                f"the model.{close_matches(str(fault.name), uvms.joint_names)} Expected one "
+                f"of: {list(uvms.joint_names) or 'none (the model has no joint)'}.")
     frames = [f.name for f in uvms.model.frames]
     for i, plane in enumerate(cfg.system.contacts):
         if plane.frame is not None and plane.frame not in frames:

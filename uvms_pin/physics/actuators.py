@@ -137,7 +137,7 @@ class Actuators:
     """
 
     def __init__(self, config: ActuatorsConfig, nv: int,
-                 faults: Sequence[FaultConfig] = ()) -> None:
+                 faults: Sequence[FaultConfig] = (), joint_names: Sequence[str] = ()) -> None:
         self.config = config
         self.nv = nv
         self.names = [t.name for t in config.thrusters]
@@ -184,6 +184,12 @@ class Actuators:
             raise ConfigError(f"actuators.joint_torque_limit: expected > 0, got {self.limit}.")
         self._fault_events = tuple(faults)
         self._knows_faults = config.fault_knowledge == "ideal"
+        #: (joint index, start, end, limit) of each torque_limited fault
+        self._joint_faults = tuple(
+            (list(joint_names).index(f.name), float(f.start),
+             math.inf if f.end is None else float(f.end), float(f.limit))
+            for f in faults if f.component == "joint")
+        self._tau_joints = np.zeros(nv - 6)       # the joints' last command, before limits
         self._start_faults()
 
     def _start_faults(self) -> None:
@@ -193,6 +199,10 @@ class Actuators:
         self.delivered = self.thrust if self.faults is None else np.zeros(self._n)
         self._alloc_B, self._alloc_pinv = self.B, self.B_pinv
         self._held_wrench = np.zeros(6)
+        base = math.inf if self.limit is None else float(self.limit)
+        self._joint_limit = [base] * (self.nv - 6)     # each joint's torque limit now
+        #: whether a fault may start in this run (then the Simulator calls set_time)
+        self.has_faults = self.faults is not None or bool(self._joint_faults)
 
     @property
     def saturated(self) -> bool:
@@ -274,12 +284,21 @@ class Actuators:
                 self._apply_thrust()
         else:
             applied[:6] = tau[:6]
-        if self.limit is None:
+        if self._joint_faults:
+            self._tau_joints[:] = tau[6:]
+            self._limit_joints()
+        elif self.limit is None:
             applied[6:] = tau[6:]
         else:
             joints = applied[6:]    # clip by its two ufuncs, without np.clip's wrappers
             np.minimum(np.maximum(tau[6:], -self.limit, out=joints), self.limit, out=joints)
         self.joint_command[:] = applied[6:]
+
+    def _limit_joints(self) -> None:
+        """The joints' torques: their last command within each one's limit now."""
+        for j, (tau, limit) in enumerate(zip(self._tau_joints.tolist(), self._joint_limit,
+                                             strict=True)):
+            self.applied[6 + j] = min(max(tau, -limit), limit)
 
     def step(self, dt: float) -> None:
         """Advance the thrusters' first-order lag by dt."""
@@ -309,9 +328,20 @@ class Actuators:
         np.matmul(self.B, self.delivered, out=self.applied[:6])
 
     def set_time(self, t: float) -> None:
-        """Start and end the thruster faults of the events at t (called at every instant
-        of a run with faults): what the thrusters deliver, and, with ``fault_knowledge:
-        ideal``, the allocation, which takes the next command anew."""
+        """Start and end the faults of the events at t (called at every instant of a run
+        with faults): what the thrusters deliver, and, with ``fault_knowledge: ideal``,
+        the allocation, which takes the next command anew; the joints' torque limits."""
+        if self._joint_faults:
+            base = math.inf if self.limit is None else float(self.limit)
+            limits = [base] * len(self._joint_limit)
+            for j, start, end, limit in self._joint_faults:
+                if start <= t < end:
+                    limits[j] = min(limits[j], limit)
+            if limits != self._joint_limit:
+                self._joint_limit = limits
+                self._limit_joints()
+                self.joint_command[:] = self.applied[6:]
+                self.version += 1
         if self.faults is None or not self.faults.update(t, self.delivered):
             return
         if self._knows_faults:  # the pseudoinverse over the working columns; 0 for the rest

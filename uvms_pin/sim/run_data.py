@@ -56,7 +56,8 @@ class RunData:
         sysc = system.config.system
         contact_state = system.contacts.new_state()
         current = Current(sysc.current, system.config.faults)
-        actuators = Actuators(sysc.actuators, system.nv, system.config.faults)
+        actuators = Actuators(sysc.actuators, system.nv, system.config.faults,
+                              system.uvms.joint_names)
         workspace = system.dynamics_model.create_data(contact_state)  # shared constants
         integrator = integrator_cls(StepDynamics(workspace, actuators, current))
         force_sensor = ForceSensor(sysc.sensors.force, system.config.faults)

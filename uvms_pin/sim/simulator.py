@@ -236,7 +236,7 @@ class Run:
         q, v = self.q, self.v
         if data.contact_state.moves:
             data.contact_state.set_time(t)
-        if data.actuators.faults is not None:
+        if data.actuators.has_faults:
             data.actuators.set_time(t)
         control = k % self.control_every == 0
         record = k % self.record_every == 0 and self.k_record < self.n_records
