@@ -367,3 +367,40 @@ def test_existing_dask_scheduler(campaign_file: Path, serial_out: Path) -> None:
                                max_runs=3, progress=False)
     assert outcome.n_executed == 3
     assert deterministic_rows(out) == deterministic_rows(serial_out)[:4]
+
+
+def test_a_fault_axis_draws_one_event_a_run_and_the_report_counts_per_kind(tmp_path) -> None:
+    """Issue 28: a ``fault`` distribution draws a part, a kind and a start per run into
+    ``faults:``, its columns are in the table, and the report gives, per kind and grid
+    value, the runs that meet every criterion."""
+    data = {"name": "faults4", "base": str(ROOT / "configs" / "bluerov2_alpha5_push.yaml"),
+            "samples": 2, "seed": 3, "sampling": "lhs",
+            "overrides": {"simulation.duration": 1.0},
+            "parameters": [
+                {"name": "lost", "path": "faults", "distribution": "fault",
+                 "names": ["t1", "t5"], "kinds": ["off", "reversed"], "low": 0.2, "high": 0.8},
+                {"name": "knowledge", "path": "system.actuators.fault_knowledge",
+                 "distribution": "grid", "values": ["ideal", "none"]}],
+            "criteria": {"upright": "abs(final_roll_deg) < 90"}}
+    path = write_campaign(tmp_path, data)
+    plan = make_plan(load_campaign(path), dry_run=False)
+    assert len(plan.runs) == 4
+    for run in plan.runs:
+        [fault] = run.config["faults"]
+        assert fault["component"] == "thruster" and fault["name"] in ("t1", "t5")
+        assert fault["kind"] in ("off", "reversed") and 0.2 <= fault["start"] <= 0.8
+        assert run.columns["lost.start"] == fault["start"]
+    outcome = run_campaign(path, tmp_path / "out", serial=True, progress=False)
+    assert outcome.n_executed == 4
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "## Faults: `lost`" in report and "| kind | knowledge | runs |" in report
+    header, rows = read_csv(tmp_path / "out" / "results.csv")
+    assert {"lost.name", "lost.kind", "lost.start"} <= set(header) and len(rows) == 4
+
+
+def test_a_fault_axis_without_a_kind_is_refused(tmp_path) -> None:
+    data = {"name": "bad", "base": str(BASE), "samples": 1, "seed": 1,
+            "parameters": [{"name": "f", "path": "faults", "distribution": "fault",
+                            "names": ["t1"], "kinds": [], "low": 0.0, "high": 1.0}]}
+    with pytest.raises(ConfigError, match="at least one name and one kind"):
+        load_campaign(write_campaign(tmp_path, data))

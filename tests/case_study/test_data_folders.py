@@ -29,6 +29,8 @@ def test_urdf_folder_is_documented():
 def test_config_loads_and_steps_without_warning(path):
     cfg = uvms_pin.load_config(path)
     raw = deep_merge(cfg.raw, {"simulation": {"duration": 0.2}})
+    for fault in raw.get("faults") or []:   # a fault starts within the short run (a start
+        fault.update(start=0.1, end=None)   # after the run's end is a ConfigError)
     raw["system"]["vehicle"]["urdf"] = cfg.system.vehicle.urdf
     if cfg.system.arm is not None:
         raw["system"]["arm"]["urdf"] = cfg.system.arm.urdf

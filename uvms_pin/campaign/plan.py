@@ -58,6 +58,14 @@ class ResolvedParameter:
             return copy.deepcopy(grid_value)
         if d == "seed":
             return int(seed_value)
+        if d == "fault":    # one event: a part, a kind, a start (the faults: list)
+            name = p.names[min(int(u[0] * len(p.names)), len(p.names) - 1)]
+            kind = p.kinds[min(int(u[1] * len(p.kinds)), len(p.kinds) - 1)]
+            fault = {"component": p.component or "thruster", "name": name, "kind": kind,
+                     "start": float(p.low + (p.high - p.low) * u[2])}
+            if p.factor is not None:
+                fault["factor"] = float(p.factor)
+            return [fault]
         if d == "horizontal":
             lo, hi = p.direction_deg or (0.0, 360.0)
             speed = p.low + (p.high - p.low) * u[0]
@@ -84,6 +92,8 @@ class ResolvedParameter:
         ``label.rms_rel_error``."""
         label = self.spec.label
         out: dict[str, Any] = {}
+        if self.spec.distribution == "fault":
+            return {f"{label}.{key}": value[0][key] for key in ("name", "kind", "start")}
         if self.spec.distribution == "horizontal":
             out[f"{label}.speed"] = math.hypot(value[0], value[1])
             out[f"{label}.direction_deg"] = math.degrees(math.atan2(value[1], value[0])) % 360.0
@@ -104,6 +114,8 @@ class ResolvedParameter:
             return []
         if d == "horizontal":
             return [PlotColumn(f"{label}.speed"), PlotColumn(f"{label}.direction_deg")]
+        if d == "fault":
+            return [PlotColumn(f"{label}.start")]
         if self._summarised():
             return [PlotColumn(f"{label}.rms_rel_error")]
         cols = self.columns(value)
@@ -224,6 +236,8 @@ def resolve_parameters(spec: CampaignSpec, raw: dict) -> list[ResolvedParameter]
             rp.dims = p.size or 1
         elif d == "horizontal":
             rp.dims = 2
+        elif d == "fault":
+            rp.dims = 3
         out.append(rp)
     return out
 

@@ -51,7 +51,7 @@ def _fmt(x: Any) -> str:
 
 def _settings(p) -> str:
     keys = ("low", "high", "mean", "std", "error", "nominal", "size", "values",
-            "direction_deg", "z")
+            "direction_deg", "z", "component", "names", "kinds", "factor")
     parts = []
     for k in keys:
         v = getattr(p, k)
@@ -114,8 +114,9 @@ def write_report(plan: Plan, columns: list[str], rows: list[dict], out_dir: Path
                      f"**{_pct(n, n_done)}** |")
     else:
         lines.append("No criteria.")
-    lines += ["", "A failed run (it raised or diverged) meets no criterion.", "",
-              "## Parameters", "", "| name | path | distribution | settings |",
+    lines += ["", "A failed run (it raised or diverged) meets no criterion."]
+    lines += _by_fault(plan, rows)
+    lines += ["", "## Parameters", "", "| name | path | distribution | settings |",
               "| --- | --- | --- | --- |"]
     for p in spec.parameters:
         lines.append(f"| {p.label} | `{p.path}` | {p.distribution} | {_settings(p)} |")
@@ -148,6 +149,27 @@ def write_report(plan: Plan, columns: list[str], rows: list[dict], out_dir: Path
     report = out_dir / "report.md"
     write_atomic_text(report, "\n".join(lines) + "\n")
     return [report, *paths]
+
+
+def _by_fault(plan: Plan, rows: list[dict]) -> list[str]:
+    """Per fault axis, the runs meeting every criterion for each kind, part and grid
+    value drawn with it (issue 28); nothing for a campaign without a fault axis."""
+    lines: list[str] = []
+    grids = [p.label for p in plan.spec.parameters if p.distribution == "grid"]
+    for axis in (p for p in plan.spec.parameters if p.distribution == "fault"):
+        lines += ["", f"## Faults: `{axis.label}`", "",
+                  "| kind | " + "".join(f"{g} | " for g in grids) + "runs | meeting every "
+                  "criterion | rate |", "| --- | " + "--- | " * len(grids) + "--- | --- | --- |"]
+        groups: dict[tuple, list[dict]] = {}
+        for r in rows:
+            key = (r.get(f"{axis.label}.kind"), *(r.get(g) for g in grids))
+            groups.setdefault(key, []).append(r)
+        for key in sorted(groups, key=lambda k: tuple(map(str, k))):
+            group = groups[key]
+            n = sum(bool(r.get("pass")) for r in group)
+            lines.append("| " + " | ".join(_fmt(v) for v in key) +
+                         f" | {len(group)} | {n} | {_pct(n, len(group))} |")
+    return lines
 
 
 def _pct(n: int, total: int) -> str:

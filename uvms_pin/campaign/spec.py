@@ -25,7 +25,7 @@ from .criteria import Criterion, parse_criterion
 
 #: every distribution a parameter may have
 Distribution = typing.Literal["uniform", "log_uniform", "normal", "relative_uniform",
-                              "relative_normal", "horizontal", "grid", "seed"]
+                              "relative_normal", "horizontal", "grid", "seed", "fault"]
 
 #: the keys (besides path, name, distribution) that each distribution takes: required, optional
 _KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -37,9 +37,10 @@ _KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "horizontal": (("low", "high"), ("direction_deg", "z")),
     "grid": (("values",), ()),
     "seed": ((), ()),
+    "fault": (("names", "kinds", "low", "high"), ("component", "factor")),
 }
 _OPTIONAL_FIELDS = ("low", "high", "mean", "std", "error", "nominal", "size", "values",
-                    "direction_deg", "z")
+                    "direction_deg", "z", "names", "kinds", "component", "factor")
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,10 @@ class ParameterSpec:
       U(low, high) and the direction a ~ U(direction_deg) [deg] (default 0..360).
     * ``grid`` (values): every value in turn; several grids make a full factorial.
     * ``seed``: an integer in [0, 2^31) for the config's own random generators.
+    * ``fault`` (names, kinds, low, high): one fault event (a ``faults:`` list of one, the
+      path ``faults``): a ``component`` (default ``thruster``) of one of ``names``, of one
+      of ``kinds``, starting at U(low, high) [s], to the run's end; ``factor`` for an
+      efficiency fault.  Its columns are ``<name>.name``, ``.kind`` and ``.start``.
     """
 
     path: str                                    # e.g. "system.contacts[0].stiffness"
@@ -79,6 +84,10 @@ class ParameterSpec:
     values: tuple[Any, ...] | None = None
     direction_deg: tuple[float, float] | None = None  # horizontal: range of the angle
     z: float | None = None                       # horizontal: the third component
+    names: tuple[str, ...] | None = None         # fault: the parts drawn from
+    kinds: tuple[str, ...] | None = None         # fault: the kinds drawn from
+    component: str | None = None                 # fault: default "thruster"
+    factor: float | None = None                  # fault: an efficiency fault's factor
 
     @property
     def label(self) -> str:
@@ -180,6 +189,12 @@ def _check_parameter(p: ParameterSpec, where: str) -> ParameterSpec:
         raise ConfigError(f"{where}: size {p.size}; expected >= 1.")
     if p.size is not None and isinstance(p.nominal, tuple):
         raise ConfigError(f"{where}: give either a list `nominal` or a number and `size`.")
+    if d == "fault":
+        if not (p.names and p.kinds):
+            raise ConfigError(f"{where}: a fault axis needs at least one name and one kind.")
+        if not 0.0 <= p.low <= p.high:
+            raise ConfigError(f"{where}: the start range needs 0 <= low <= high, got "
+                              f"{p.low}, {p.high}.")
     if d == "grid":
         if not p.values:
             raise ConfigError(f"{where}: a grid needs at least one value.")
