@@ -171,12 +171,13 @@ def test_a_bad_fault_is_a_config_error_that_names_it(tmp_path, fault, message):
 
 
 # ----------------------------------------------------------------------------- force sensor
-def _sensor(kind, value=None, start=1.0, end=2.0):
+def _sensor(kind, value=None, start=1.0, end=2.0, **keys):
     from uvms_pin.config import ForceSensorConfig
     from uvms_pin.physics.sensors import ForceSensor
 
     config = ForceSensorConfig(rate_hz=100.0)
-    return ForceSensor(config, (FaultConfig("force_sensor", kind, start, end, value=value),))
+    return ForceSensor(config, (FaultConfig("force_sensor", kind, start, end, value=value,
+                                            **keys),))
 
 
 def _sample(sensor, t, force):
@@ -208,10 +209,42 @@ def test_a_bias_adds_its_value_while_it_lasts():
     assert valid == 1.0
 
 
+def test_spikes_come_at_their_rate_with_their_size():
+    """At 100 Hz sampling and 50 spikes a second, each sample spikes with probability 1/2:
+    over 1000 samples the count is binomial (mean 500, std 15.8); 80 is 5 std."""
+    sensor = _sensor("spikes", start=0.0, end=None, rate_hz=50.0, size=3.0)
+    true = np.array([0.0, 0.0, 10.0])
+    sizes = []
+    for k in range(1000):
+        reading, _ = _sample(sensor, k * 0.01, true)
+        sizes.append(float(np.linalg.norm(reading - true)))
+    spiked = [x for x in sizes if x > 0.0]
+    assert abs(len(spiked) - 500) < 80
+    np.testing.assert_allclose(spiked, 3.0, rtol=1e-14)
+
+
+def test_a_delay_hands_the_controller_the_reading_of_periods_before():
+    sensor = _sensor("delay", start=0.5, end=None, periods=2)
+    got = []
+    for k in range(8):                     # control instants every 0.1 s, force = k
+        t = 0.1 * k
+        _sample(sensor, t, [0.0, 0.0, float(k)])
+        got.append(float(sensor.at_control(t)[0][2]))
+    # before 0.5 s the latest; from 0.5 s (k = 5) the one two instants before
+    assert got == [0.0, 1.0, 2.0, 3.0, 4.0, 3.0, 4.0, 5.0]
+
+
 @pytest.mark.parametrize("fault, message", [
     ({"component": "force_sensor", "kind": "bias", "start": 1.0}, r"faults\[0\]\.value"),
     ({"component": "force_sensor", "kind": "off", "start": 1.0},
-     r"faults\[0\]\.kind.*a fault of a force_sensor: one of \['dropout', 'bias'\]"),
+     r"faults\[0\]\.kind.*a fault of a force_sensor: one of \['dropout', 'bias', "
+     r"'spikes', 'delay'\]"),
+    ({"component": "force_sensor", "kind": "spikes", "rate_hz": 5.0, "start": 1.0},
+     r"faults\[0\]\.size.*> 0"),
+    ({"component": "force_sensor", "kind": "delay", "periods": 0, "start": 1.0},
+     r"faults\[0\]\.periods.*>= 1"),
+    ({"component": "force_sensor", "kind": "bias", "value": [0, 0, 1], "periods": 2,
+      "start": 1.0}, r"faults\[0\]\.periods.*only a 'delay'"),
     ({"component": "force_sensor", "kind": "dropout", "name": "t3", "start": 1.0},
      r"faults\[0\]\.name.*no name"),
     ({"component": "thruster", "name": "t3", "kind": "dropout", "start": 1.0},

@@ -15,7 +15,10 @@ The ``force_sensor`` (no ``name``) misreads the contact force:
 
 * ``dropout``: no sample; the reading holds its last value and the measurement says it is
   not valid (``Measurement.force_valid``);
-* ``bias``: ``value`` [N] (3, inertial axes) is added to every sample.
+* ``bias``: ``value`` [N] (3, inertial axes) is added to every sample;
+* ``spikes``: a sample takes a spike of ``size`` [N] in a random direction, at
+  ``rate_hz`` spikes a second on average (seeded: the sensor's ``seed``);
+* ``delay``: the controller gets the reading of ``periods`` control periods before.
 
 A ``joint`` (``name``: one of the model's joints) loses torque:
 
@@ -42,7 +45,7 @@ THRUSTER_FAULTS = ("off", "stuck", "efficiency", "reversed")
 
 
 #: what can go wrong with the force sensor
-FORCE_SENSOR_FAULTS = ("dropout", "bias")
+FORCE_SENSOR_FAULTS = ("dropout", "bias", "spikes", "delay")
 #: the kinds of fault of each component
 FAULT_KINDS = {"thruster": THRUSTER_FAULTS, "force_sensor": FORCE_SENSOR_FAULTS,
                "joint": ("torque_limited",), "current": ("gust",), "contact_plane": ("moved",)}
@@ -57,7 +60,7 @@ class FaultConfig:
 
     component: typing.Literal["thruster", "force_sensor", "joint", "current", "contact_plane"]
     kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias",
-                         "torque_limited", "gust", "moved"]
+                         "spikes", "delay", "torque_limited", "gust", "moved"]
     start: float                                 # [s] when it starts
     end: float | None = None                     # [s] when it ends; null: at the run's end
     name: str | None = None                      # a thruster's or a plane's name
@@ -66,3 +69,6 @@ class FaultConfig:
     value: tuple[float, float, float] | None = None
     ramp_s: float = 0.0                          # gust: [s] its rise (0: a step)
     limit: float | None = None                   # torque_limited: [N m], > 0
+    rate_hz: float | None = None                 # spikes: [1/s] mean rate, > 0
+    size: float | None = None                    # spikes: [N] each spike's magnitude, > 0
+    periods: int | None = None                   # delay: whole control periods, >= 1

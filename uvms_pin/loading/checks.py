@@ -322,6 +322,7 @@ def _check_faults(cfg: Config, source: str) -> None:
         elif fault.limit is not None:
             raise _bad(source, f"{key}.limit", fault.limit, "no limit: only a "
                        "'torque_limited' fault has one")
+        _check_sensor_fault_keys(fault, key, source)
         if fault.kind == "gust":
             if not (math.isfinite(fault.ramp_s) and fault.ramp_s >= 0.0):
                 raise _bad(source, f"{key}.ramp_s", fault.ramp_s, "the gust's rise time "
@@ -333,3 +334,20 @@ def _check_faults(cfg: Config, source: str) -> None:
 #: the faults that carry a value, and what it is
 _VALUE_OF = {"bias": "the bias [N]", "gust": "the gust's velocity [m/s]",
              "moved": "the plane's shift [m]"}
+
+
+def _check_sensor_fault_keys(fault, key: str, source: str) -> None:
+    """``rate_hz`` and ``size`` exactly for spikes (both > 0), ``periods`` for a delay."""
+    for name, kind in (("rate_hz", "spikes"), ("size", "spikes"), ("periods", "delay")):
+        value = getattr(fault, name)
+        if fault.kind != kind:
+            if value is not None:
+                raise _bad(source, f"{key}.{name}", value, f"no {name}: only a '{kind}' "
+                           f"fault has one (this one is '{fault.kind}')")
+        elif name == "periods":
+            if value is None or value < 1:
+                raise _bad(source, f"{key}.periods", value, "the delay in whole control "
+                           "periods, >= 1")
+        elif value is None or not (math.isfinite(value) and value > 0):
+            raise _bad(source, f"{key}.{name}", value, "a number > 0 ("
+                       + ("spikes a second" if name == "rate_hz" else "N a spike") + ")")

@@ -4,7 +4,9 @@ The force sensor samples the true contact force f (eq. 11, inertial axes) at its
 adds a constant bias and white noise, and low-pass filters it with a first-order filter of
 cut-off ``cutoff_hz`` (exact discretisation).  A config's force-sensor faults
 (:mod:`uvms_pin.config.fault_schema`) act here: a ``dropout`` takes no sample (the reading
-holds, :attr:`ForceSensor.valid` is 0), a ``bias`` fault adds its value to each sample.
+holds, :attr:`ForceSensor.valid` is 0), a ``bias`` fault adds its value to each sample,
+``spikes`` add random spikes, and a ``delay`` hands the controller an older reading
+(:meth:`ForceSensor.at_control`).
 State measurement adds white noise to eta, nu and qdot.  All randomness comes from seeded
 generators: a run is reproducible bit for bit.
 """
@@ -12,6 +14,7 @@ generators: a run is reproducible bit for bit.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -37,10 +40,13 @@ class ForceSensor:
         self.period = 1.0 / config.rate_hz
         self.bias = np.asarray(config.bias, dtype=float)
         self.ideal = not (config.noise_std > 0 or config.cutoff_hz or np.any(self.bias))
-        #: (kind, start, end, bias) of each force-sensor fault event
-        self.faults = tuple((f.kind, float(f.start), math.inf if f.end is None else f.end,
-                             None if f.value is None else np.asarray(f.value, dtype=float))
-                            for f in faults if f.component == "force_sensor")
+        #: the force-sensor fault events of the config
+        self.faults = tuple(f for f in faults if f.component == "force_sensor")
+        self._bias = {id(f): np.asarray(f.value, dtype=float) for f in self.faults
+                      if f.value is not None}
+        self._delays = tuple(f for f in self.faults if f.kind == "delay")
+        depth = max((f.periods for f in self._delays), default=0) + 1
+        self._history: deque[tuple[np.ndarray, bool]] = deque(maxlen=depth)
         self.valid = np.ones(1)
         self.reset()
 
@@ -49,6 +55,9 @@ class ForceSensor:
         self.reading = np.zeros(3)
         self.next_sample = 0.0
         self.valid[0] = 1.0
+        # the spikes' own stream, so that they leave the noise's draws as they are
+        self._spike_rng = np.random.default_rng([self.config.seed, 0x53504B])
+        self._history.clear()
 
     def due(self, t: float) -> bool:
         """Whether a sample is due at t (then :meth:`update` takes one)."""
@@ -83,15 +92,35 @@ class ForceSensor:
     def _faulty(self, t: float, true_force: np.ndarray) -> np.ndarray | None:
         """The force this sample reads under the faults active at t; None in a dropout."""
         force = true_force
-        for kind, start, end, bias in self.faults:
-            if not start <= t < end:
+        for fault in self.faults:
+            if not _active(fault, t):
                 continue
-            if kind == "dropout":
+            if fault.kind == "dropout":
                 self.valid[0] = 0.0
                 return None
-            force = force + bias
+            if fault.kind == "bias":
+                force = force + self._bias[id(fault)]
+            elif fault.kind == "spikes" and (self._spike_rng.random()
+                                             < fault.rate_hz * self.period):
+                direction = self._spike_rng.standard_normal(3)
+                force = force + fault.size * direction / np.linalg.norm(direction)
         self.valid[0] = 1.0
         return force
+
+    def at_control(self, t: float) -> tuple[np.ndarray, bool]:
+        """(reading, valid) handed to the controller at the control instant t: the latest,
+        or, in a ``delay`` fault, the one of ``periods`` control instants before (the
+        oldest kept, early in a run).  Call it once per control instant."""
+        now = (self.reading.copy(), bool(self.valid[0] == 1.0))
+        if not self._delays:
+            return now
+        self._history.append(now)
+        periods = max((f.periods for f in self._delays if _active(f, t)), default=0)
+        return self._history[max(len(self._history) - 1 - periods, 0)]
+
+
+def _active(fault: FaultConfig, t: float) -> bool:
+    return fault.start <= t < (math.inf if fault.end is None else fault.end)
 
 
 class StateSensor:

@@ -299,8 +299,8 @@ class Run:
             q_meas = kin.paper_to_pin_q(eta_q[:6], eta_q[6:])
         else:
             q_meas, v_meas = q.copy(), v.copy()
-        sensor = data.force_sensor
-        return Measurement(t, q_meas, v_meas, sensor.reading.copy(), sensor.valid[0] == 1.0)
+        force, valid = data.force_sensor.at_control(t)
+        return Measurement(t, q_meas, v_meas, force, valid)
 
     def _record(self, t: float) -> None:
         k_rec = self.k_record
