@@ -100,7 +100,8 @@ def budget(config: str, duration: float) -> tuple[dict[tuple[str, str], float], 
     totals: dict[tuple[str, str], list[float]] = {}
     for group, part, path, attribute in PARTS:
         owner = _owner(run, path)
-        if owner is None or not hasattr(owner, attribute):
+        if owner is None or not hasattr(owner, attribute):    # said, not skipped in silence
+            print(f"not timed: {group} {part} ({path or 'Run'}.{attribute} not found)")
             continue
         totals[group, part] = [0.0]
         if attribute == "__call__":          # a controller is called through the Run

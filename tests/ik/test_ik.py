@@ -733,3 +733,22 @@ def test_manipulability_gradient_is_the_derivative_of_w(config, rows):
             w = [task.measure(Kinematics(system).update(system.state(np.zeros(6), q)))
                  for q in (plus, minus)]
             assert gradient[6 + i] == pytest.approx((w[0] - w[1]) / (2 * h), abs=1e-6)
+
+
+def test_kinematics_reuse_only_a_state_that_cannot_have_changed(system):
+    """Kinematics.update skips a repeated State only when its arrays are read only: one
+    whose arrays were changed in place since is computed again, not read from before."""
+    from uvms_pin.physics.state import State
+
+    start = system.initial_state()
+    q, v = start.q_pin.copy(), start.v.copy()
+    kin = ik.Kinematics(system)
+    ee = system.end_effector_frame
+    writable = State(q, v)
+    x0 = kin.update(writable).frame_translation(ee).copy()
+    q[0] += 0.5                                          # the vehicle moves 0.5 m along x
+    x1 = kin.update(writable).frame_translation(ee).copy()
+    assert x1[0] == pytest.approx(x0[0] + 0.5, abs=1e-12)
+    frozen = State.checked(q, v)                         # read-only copies: a value
+    kin.update(frozen)
+    assert kin.update(frozen).q_pin is frozen.q_pin

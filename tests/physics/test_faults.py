@@ -127,6 +127,21 @@ def test_an_allocation_that_knows_gives_the_commanded_wrench(kind, factor):
         assert known.command[known.names.index("t3")] == 0.0
 
 
+def test_the_bounded_allocation_that_knows_asks_nothing_of_a_failed_thruster():
+    """allocation: qp beyond the limits, with a thruster known off: the QP runs on B
+    diag(g) with that thruster's bounds at 0 (DAQP leaves a free zero column at 0 too, so
+    this holds the path, not the bounds alone): it is commanded nothing, the others stay
+    within their limits."""
+    config = dataclasses.replace(_ideal_thrusters(), allocation="qp", fault_knowledge="ideal")
+    act = Actuators(config, NV, (FaultConfig("thruster", "off", 0.0, name="t3"),))
+    act.set_time(0.0)
+    _command(act, 1000.0 * WRENCH)                     # far beyond the thrusters' limits
+    assert act.saturated
+    assert act.command[act.names.index("t3")] == 0.0
+    assert np.all(act.command <= act.max_thrust + 1e-9)
+    assert np.all(act.command >= -act.max_reverse_thrust - 1e-9)
+
+
 def test_a_run_records_the_faults_and_the_delivered_thrust(tmp_path):
     from uvms_pin.runner import build_simulator
 

@@ -18,13 +18,7 @@ import pytest
 
 from uvms_pin.model.hydro_params import BodyHydro, HydroTerms
 from uvms_pin.physics.hydro_kernel import body_wrenches
-from uvms_pin.physics.hydrodynamics import (
-    A_LAYOUT,
-    B_LAYOUT,
-    HydroData,
-    HydroModel,
-    hydro_wrenches,
-)
+from uvms_pin.physics.hydrodynamics import HydroData, HydroModel, hydro_wrenches
 
 from ..bodies import random_spd
 
@@ -158,9 +152,9 @@ def _model(bodies: list[dict], terms: HydroTerms) -> HydroModel:
 
 
 @pytest.mark.parametrize("flags", list(itertools.product((False, True), repeat=3)))
-def test_hydro_wrenches_reads_the_model_and_equals_the_bilinear_map(flags, rng):
-    """hydro_wrenches (the HydroData front) with the model's terms; and the same numbers
-    from the map Q of hydro_constants, w = Q (a (x) b), the other formulation."""
+def test_hydro_wrenches_reads_the_model(flags, rng):
+    """hydro_wrenches (the HydroData front) with the model's terms, against the formula;
+    its buoyancy lever gives the buoyancy term alone."""
     coriolis, current, buoyancy = flags
     terms = HydroTerms(added_mass_coriolis=coriolis, current=current, buoyancy=buoyancy)
     bodies, rotations, rows, nu, a_bias, v_c = _case(rng)
@@ -172,20 +166,15 @@ def test_hydro_wrenches_reads_the_model_and_equals_the_bilinear_map(flags, rng):
     hydro_wrenches(hd, out, v_c)
     on = {"added_mass": True, "added_coriolis": coriolis, "linear_damping": True,
           "quadratic_damping": True, "buoyancy": buoyancy, "current": current}
-    A, B = A_LAYOUT, B_LAYOUT
     for b, body in enumerate(bodies):
         R = rotations[rows[b]]
         ref = fossen_wrench(body, on, R, nu[b], a_bias[b], v_c)
         scale = max(1.0, np.abs(ref).max())
         np.testing.assert_allclose(out[b], ref, rtol=RTOL, atol=RTOL * scale)
-        nu_c = R.T @ v_c
-        nu_r = nu[b] - (np.concatenate([nu_c, np.zeros(3)]) if current else 0.0)
-        a, bb = np.zeros(A.size), np.zeros(B.size)
-        a[A["nu_r"]], a[A["abs_nu_r"]], a[A["one"]] = nu_r, np.abs(nu_r), 1.0
-        bb[B["nu_r"]], bb[B["nu_c"]], bb[B["z_body"]], bb[B["a_bias"]] = (
-            nu_r, nu_c, R.T[:, 2], a_bias[b])
-        np.testing.assert_allclose(hd.Q[b] @ np.outer(a, bb).reshape(-1), ref, rtol=RTOL,
-                                   atol=RTOL * scale)
+        buoyant = fossen_wrench(body, {name: name == "buoyancy" and buoyancy for name in on},
+                                R, nu[b], a_bias[b], v_c)
+        np.testing.assert_allclose(hd.L_buoyancy[b] @ R.T[:, 2], buoyant, rtol=RTOL,
+                                   atol=RTOL * max(1.0, np.abs(buoyant).max()))
     hydro_wrenches(hd, out)                       # still water: as current switched off
     for b, body in enumerate(bodies):
         ref = fossen_wrench(body, on | {"current": False}, rotations[rows[b]], nu[b],

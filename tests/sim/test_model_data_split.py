@@ -132,8 +132,9 @@ def test_dynamics_model_is_built_once_per_system(system, monkeypatch):
     for name in ("MA_blk", "X_dual", "MA_joints"):
         assert getattr(workspaces[0], name) is getattr(dm, name)
         assert not getattr(dm, name).flags.writeable
-    assert workspaces[0].hdata.Q is workspaces[1].hdata.Q is dm.hydro_map[0]
-    assert not dm.hydro_map[0].flags.writeable
+    assert workspaces[0].hdata.L_buoyancy is workspaces[1].hdata.L_buoyancy \
+        is dm.buoyancy_lever
+    assert not dm.buoyancy_lever.flags.writeable
 
 
 def test_a_standalone_dynamics_matches_one_on_the_shared_model(paper_system, rng):
@@ -193,7 +194,7 @@ def test_a_term_switched_off_in_a_config_reaches_the_model():
     cfg["system"].setdefault("hydrodynamics", {}).setdefault("terms", {})["buoyancy"] = False
     system = load_quiet_dict(cfg)
     assert system.hydro.terms == HydroTerms(buoyancy=False)
-    assert not system.dynamics_model.hydro_map[1].any()   # no buoyancy lever
+    assert not system.dynamics_model.buoyancy_lever.any()   # no buoyancy lever
 
 
 def load_quiet_dict(cfg):

@@ -156,8 +156,11 @@ class ControlLoop(Controller):
         self._mode = in_contact
 
     def __call__(self, measurement) -> np.ndarray:
-        state = State(measurement.q_pin, measurement.v, measurement.t)
-        # one kinematics pass for this instant: the IK's, read here first (eq. 14's J_pos)
+        # read-only views: a State that cannot change, so that the IK reuses the one
+        # kinematics pass of this instant, read here first (eq. 14's J_pos)
+        q, v = measurement.q_pin.view(), measurement.v.view()
+        q.flags.writeable = v.flags.writeable = False
+        state = State(q, v, measurement.t)
         kin = self.ik.stack.kin.update(state)
         J_pos = kin.frame_jacobian(self.system.end_effector_frame)[:3]
         x_dot = J_pos @ measurement.v

@@ -56,13 +56,15 @@ class Kinematics:
 
     def update(self, state: State) -> Kinematics:
         """Recompute for ``state`` (a :class:`~uvms_pin.State`); nothing to do when it is the
-        state of the last update (a State is a value: the control loop shares one instant's
-        kinematics between its end-effector Jacobian and the IK).
+        state of the last update and its arrays are read only, so that it cannot have
+        changed since (the control loop shares one instant's kinematics this way between its
+        end-effector Jacobian and the IK).
 
         Raises:
             StateError: wrong size or a non-finite entry in q_pin or v.
         """
-        if state is self._state:
+        if state is self._state and not (state.q_pin.flags.writeable
+                                         or state.v.flags.writeable):
             return self
         q = state.q_pin
         if q.shape[0] != self.model.nq or state.v.shape[0] != self.nv:

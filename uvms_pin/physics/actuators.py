@@ -198,6 +198,8 @@ class Actuators:
         self.faults = faults if faults else None
         self.delivered = self.thrust if self.faults is None else np.zeros(self._n)
         self._alloc_B, self._alloc_pinv = self.B, self.B_pinv
+        # the QP's bounds: each thruster's limits, 0 for one known to have failed
+        self._alloc_lb, self._alloc_ub = -self.max_reverse_thrust, self.max_thrust
         self._held_wrench = np.zeros(6)
         base = math.inf if self.limit is None else float(self.limit)
         self._joint_limit = [base] * (self.nv - 6)     # each joint's torque limit now
@@ -233,7 +235,7 @@ class Actuators:
             # breaks a limit is the bounded least-squares QP needed
             from qpsolvers import solve_ls
 
-            u = solve_ls(self._alloc_B, wrench, lb=-self.max_reverse_thrust, ub=self.max_thrust,
+            u = solve_ls(self._alloc_B, wrench, lb=self._alloc_lb, ub=self._alloc_ub,
                          solver="daqp")
             if u is not None:
                 command[:] = u
@@ -346,9 +348,11 @@ class Actuators:
             return
         if self._knows_faults:  # the pseudoinverse over the working columns; 0 for the rest
             self._alloc_B, self._held_wrench = self.faults.known_allocation(self.B)
-            working = np.flatnonzero(self._alloc_B.any(axis=0))
+            working = self._alloc_B.any(axis=0)
             self._alloc_pinv = np.zeros_like(self.B_pinv)
             self._alloc_pinv[working] = np.linalg.pinv(self._alloc_B[:, working])
+            self._alloc_lb = np.where(working, -self.max_reverse_thrust, 0.0)
+            self._alloc_ub = np.where(working, self.max_thrust, 0.0)
         self._last_command = None
         self.version += 1
         self._apply_thrust()

@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from .contact import ContactEvaluator, ContactModel, ContactState
 from .free_surface import FreeSurface
-from .hydrodynamics import HydroData, HydroModel, hydro_constants, hydro_wrenches
+from .hydrodynamics import HydroData, HydroModel, buoyancy_levers, hydro_wrenches
 from .pinocchio_views import Stacked
 
 
@@ -55,7 +55,7 @@ class DynamicsModel:
             when every body is its joint's frame.
         X_dual: force transforms link frame -> joint frame, stacked (6 nj, 6 nb).
         MA_joints: X^T blockdiag(M_A,b) X, the added mass folded onto the joints (6 nj, 6 nj).
-        hydro_map: the hydrodynamic map Q and buoyancy lever (:func:`hydro_constants`).
+        buoyancy_lever: each body's buoyancy lever (nb, 6, 3) (:func:`buoyancy_levers`).
         surface: the free surface (None when off).
     """
 
@@ -69,7 +69,8 @@ class DynamicsModel:
         self.tip_frame = tip_frame
         nv, nb = self.model.nv, hydro.nb
         self.nv, self.nb = nv, nb
-        self.hydro_map = _read_only(*hydro_constants(hydro))
+        self.buoyancy_lever = buoyancy_levers(hydro)
+        _read_only(self.buoyancy_lever)
         self.fold_added_mass = bool(hydro.terms.added_mass and nb)
         MA_blk = np.zeros((6 * nb, 6 * nb))
         for b in range(nb):
@@ -159,7 +160,7 @@ class Dynamics:
         nv, nb = dm.nv, dm.nb
         self.nv = nv
         self.zero_nv = np.zeros(nv)
-        self.hdata = HydroData(hydro, dm.hydro_map)
+        self.hdata = HydroData(hydro, dm.buoyancy_lever)
         self._fold_added_mass = dm.fold_added_mass
         self.MA_blk, self.X_motion, self.X_dual = dm.MA_blk, dm.X_motion, dm.X_dual
         self.MA_joints = dm.MA_joints

@@ -23,8 +23,8 @@ with (Fossen 2011, eq. 6.43, 6.59, 4.6):
   constant over a step, nu_r_dot = nu_dot + [omega x R^T v_c; 0]: that term enters the
   bias forces, not the mass matrix.
 
-This module holds :class:`HydroModel` (the bodies and the terms switched on), its
-constants and :func:`hydro_wrenches`, whose loop over the bodies is compiled
+This module holds :class:`HydroModel` (the bodies and the terms switched on), the
+buoyancy levers and :func:`hydro_wrenches`, whose loop over the bodies is compiled
 (:mod:`uvms_pin.physics.hydro_kernel`, the formula above term by term).  A body's parameters are
 :mod:`uvms_pin.model.hydro_params`, estimated from its collision shapes where not given
 (:mod:`uvms_pin.model.hydro_estimates`); the free surface scales them by each body's
@@ -104,70 +104,16 @@ def cross_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
     return out
 
 
-def _cross_force(a: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Spatial cross product a x* p of a twist a = (v, w) and a wrench p = (f, n)."""
-    v, w = a[:3], a[3:]
-    return np.concatenate([np.cross(w, p[:3]), np.cross(v, p[:3]) + np.cross(w, p[3:])])
-
-
-@dataclass(frozen=True)
-class VectorLayout:
-    """Named blocks of a per-body vector, in order; slices are derived from the sizes."""
-
-    blocks: tuple[tuple[str, int], ...]
-
-    @property
-    def size(self) -> int:
-        return sum(n for _, n in self.blocks)
-
-    def __getitem__(self, name: str) -> slice:
-        start = 0
-        for block, n in self.blocks:
-            if block == name:
-                return slice(start, start + n)
-            start += n
-        raise KeyError(name)
-
-
-#: a = [nu_r, |nu_r|, 1] and b = [nu_r, nu_c, z_body, a_bias] of :class:`HydroData`
-A_LAYOUT = VectorLayout((("nu_r", 6), ("abs_nu_r", 6), ("one", 1)))
-B_LAYOUT = VectorLayout((("nu_r", 6), ("nu_c", 3), ("z_body", 3), ("a_bias", 6)))
-
-
-def hydro_constants(model: HydroModel) -> tuple[np.ndarray, np.ndarray]:
-    """The constants of :class:`HydroData`: the map Q (nb, 6, |a| |b|) with w = Q (a (x) b),
-    and the buoyancy lever L_buoyancy (nb, 6, 3), w_buoyancy = L z_body (Fossen eq. 4.6)."""
-    nb, A, B = model.nb, A_LAYOUT, B_LAYOUT
-    Q = np.zeros((nb, 6, A.size, B.size))
-    L_buoyancy = np.zeros((nb, 6, 3))
-    terms = model.terms
-    eye = np.eye(6)
-    a_nu, a_abs, a_one = A["nu_r"].start, A["abs_nu_r"].start, A["one"].start
-    b_nu, b_c, b_z, b_acc = (B[k] for k in ("nu_r", "nu_c", "z_body", "a_bias"))
-    for b in range(nb):
-        M_A = model.M_A[b]
-        if terms.added_coriolis:
-            for i in range(6):
-                for j in range(6):
-                    Q[b, :, a_nu + i, b_nu.start + j] = -_cross_force(eye[i], M_A @ eye[j])
-        if terms.added_current:
-            for i in range(3):          # angular velocity w_i
-                for j in range(3):      # current nu_c,j
-                    rate = np.concatenate([np.cross(eye[i, :3], eye[j, :3]), np.zeros(3)])
-                    Q[b, :, a_nu + 3 + i, b_c.start + j] -= M_A @ rate
-        if terms.quadratic_damping:
-            for k in range(6):
-                Q[b, k, a_abs + k, b_nu.start + k] = -model.d_q[b, k]
-        if terms.linear_damping:
-            Q[b, :, a_one, b_nu] = -model.D_l[b]
-        if terms.buoyancy:
+def buoyancy_levers(model: HydroModel) -> np.ndarray:
+    """The buoyancy lever L_b (nb, 6, 3) of each body, w_buoyancy,b = L_b z_b with
+    z_b = R_b^T e_z: -rho g V_b [I; S(r_b)] (Fossen 2011, eq. 4.6); zero with the term off."""
+    levers = np.zeros((model.nb, 6, 3))
+    if model.terms.buoyancy:
+        for b in range(model.nb):
             r = model.r_b[b]
-            S = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
-            L_buoyancy[b] = -model.buoyancy[b] * np.vstack([np.eye(3), S])
-            Q[b, :, a_one, b_z] = L_buoyancy[b]
-        if terms.added_mass:
-            Q[b, :, a_one, b_acc] = -M_A
-    return Q.reshape(nb, 6, A.size * B.size), L_buoyancy
+            S = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+            levers[b] = -model.buoyancy[b] * np.vstack([np.eye(3), S])
+    return levers
 
 
 class HydroData:
@@ -178,17 +124,13 @@ class HydroData:
     points :attr:`rotations` / :attr:`rotation_rows` at the bodies' link rotations (by
     default its own (nb, 3, 3) buffer, row b for body b).
 
-    :attr:`Q` and :attr:`L_buoyancy` are the same wrench written as a bilinear map,
-    w = Q (a (x) b) with a = [nu_r (6), |nu_r| (6), 1] and
-    b = [nu_r (6), nu_c (3), z_body (3), a_bias (6)] (:data:`A_LAYOUT`, :data:`B_LAYOUT`,
-    :func:`hydro_constants`): a second formulation, shared read only between the data of
-    one DynamicsModel, that the kernel's tests check it against.
+    :attr:`L_buoyancy` (:func:`buoyancy_levers`, shared read only between the data of one
+    DynamicsModel) gives the restoring forces alone.
     """
 
-    def __init__(self, model: HydroModel,
-                 constants: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def __init__(self, model: HydroModel, L_buoyancy: np.ndarray | None = None) -> None:
         nb = model.nb
-        self.Q, self.L_buoyancy = hydro_constants(model) if constants is None else constants
+        self.L_buoyancy = buoyancy_levers(model) if L_buoyancy is None else L_buoyancy
         self.model = model
         terms = model.terms
         self.added_mass = terms.added_mass
