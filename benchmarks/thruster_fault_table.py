@@ -1,7 +1,7 @@
-"""The hover with each thruster lost at 10 s, with and without fault knowledge: the table
+"""The hover with each thruster lost at 10 s, with ideal, detected or no fault knowledge: the table
 of docs/faults.md (an outcome table, not a timing).
 
-    python benchmarks/thruster_fault_table.py [--knowledge ideal none]
+    python benchmarks/thruster_fault_table.py [--knowledge ideal detected none]
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ EXAMPLE = ROOT / "configs" / "bluerov2_alpha5_hover_thruster_lost.yaml"
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--knowledge", nargs="+", default=["ideal", "none"])
+    parser.add_argument("--knowledge", nargs="+", default=["ideal", "detected", "none"])
     args = parser.parse_args(argv)
     base = {"extends": str(EXAMPLE), "faults": [
         {"component": "thruster", "name": "t3", "kind": "off", "start": 10.0}]}

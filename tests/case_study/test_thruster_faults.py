@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from uvms_pin.analysis.goals import evaluate_goals
+from uvms_pin.physics.thruster_models import ThrusterBank
 from uvms_pin.runner import build_simulator
 
 from ..conftest import CONFIGS
@@ -60,3 +61,33 @@ def test_without_knowledge_losing_a_vertical_thruster_is_reported(tmp_path):
     assert attitude > 20.0
     failed = [o.name for o in evaluate_goals(sim.system.config.goals, result) if not o.passed]
     assert any(name.startswith("station") for name in failed), failed
+
+
+@pytest.mark.parametrize("thruster", ["t3", "t5"])
+def test_a_detected_loss_is_declared_and_the_station_kept(tmp_path, thruster):
+    """Detected (issue 28): the current residual declares the lost thruster within 0.5 s,
+    the allocation then asks nothing of it, and the vehicle stays within 10 cm and comes
+    back to rest; its attitude change, larger than with ideal knowledge while the detector
+    waits, is reported in docs/faults.md."""
+    sim, result = _run(tmp_path, thruster, "detected")
+    i = THRUSTERS.index(thruster)
+    declared = result.arrays["thruster_detected"]
+    assert not declared[result.t < 10.0].any()
+    first = float(result.t[np.argmax(declared[:, i] > 0)])
+    assert 10.0 < first <= 10.5 and declared[-1].tolist() == [float(k == i) for k in range(8)]
+    neutral = ThrusterBank.from_configs(sim.system.config.system.actuators.thrusters
+                                        ).models[i].neutral      # its PWM at zero thrust
+    assert np.all(result.thruster_command[result.t > first + 0.01, i] == neutral)
+    distance, _ = _excursion(result)
+    assert distance <= 0.10
+    late = result.t >= 25.0
+    assert float(np.linalg.norm(result.nu[late, :3], axis=1).mean()) <= 1e-3
+
+
+def test_the_detector_declares_nothing_in_a_healthy_hover(tmp_path):
+    raw = {"extends": str(CONFIGS / "bluerov2_alpha5_hover.yaml"), "name": "healthy",
+           "system": {"actuators": {"fault_knowledge": "detected"}}}
+    path = tmp_path / "healthy.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    result = build_simulator(path).run()
+    assert not result.arrays["thruster_detected"].any()

@@ -32,6 +32,7 @@ from .schema import (
     Config,
     ControlConfig,
     CurrentConfig,
+    FaultDetectionConfig,
     ForceSensorConfig,
     FossenBlock,
     GaussMarkovConfig,
@@ -56,7 +57,8 @@ from .schema import (
 
 __all__ = [
     "MERGED_BY_NAME", "REPLACED_WITH_WARNING", "ActuatorsConfig", "BallastConfig", "Config",
-    "ControlConfig", "CurrentConfig", "ExtendsWarning", "FaultConfig", "ForceSensorConfig",
+    "ControlConfig", "CurrentConfig", "ExtendsWarning", "FaultConfig", "FaultDetectionConfig",
+    "ForceSensorConfig",
     "FossenBlock",
     "GaussMarkovConfig", "HydroTermsConfig", "HydrodynamicsConfig", "IkConfig",
     "IkLevelConfig", "InitialStateConfig", "LinkHydroConfig", "MissionConfig",

@@ -20,9 +20,22 @@ The ``force_sensor`` (no ``name``) misreads the contact force:
   ``rate_hz`` spikes a second on average (seeded: the sensor's ``seed``);
 * ``delay``: the controller gets the reading of ``periods`` control periods before.
 
-A ``joint`` (``name``: one of the model's joints) loses torque:
+The ``vehicle_pose`` (eta = [x y z phi theta psi], navigation), the ``joint_encoders``
+(q_1..q_n) and the ``velocity`` sensors (zeta = [nu_1 nu_2 qdot]) misread the state the
+controller gets at each control instant (:mod:`uvms_pin.physics.sensor_faults`):
 
-* ``torque_limited``: its actuator delivers at most ``limit`` [N m] either way.
+* ``dropout``: the last reading is held and the measurement says it is not valid
+  (``Measurement.pose_valid``, ``joints_valid``, ``velocity_valid``);
+* ``bias``: ``value`` (one number per entry: 6, n or 6 + n) is added;
+* ``spikes``: at ``rate_hz`` spikes a second on average, one entry drawn at random reads
+  ``size`` more or less (its own unit: m, rad, m/s or rad/s);
+* ``delay``: the controller gets the reading of ``periods`` control periods before.
+
+A ``joint`` (``name``: one of the model's joints) fails:
+
+* ``torque_limited``: its actuator delivers at most ``limit`` [N m] either way;
+* ``locked``: it stops and holds its angle (a seized gear or an engaged brake), and lets go
+  at ``end`` (:mod:`uvms_pin.physics.joint_locks`).
 
 The environment changes:
 
@@ -31,7 +44,10 @@ The environment changes:
 * ``contact_plane`` ``moved`` (``name``: one of system.contacts): the plane shifts by
   ``value`` [m] (inertial axes), and back at ``end``.
 
-Whether the thruster allocation knows of a fault is ``system.actuators.fault_knowledge``.
+Whether the thruster allocation and the controller know of a fault is
+``system.actuators.fault_knowledge``: ``none``, ``ideal`` (at once) or ``detected`` (a
+thruster declared failed by a residual detector, :mod:`uvms_pin.physics.fault_detection`;
+a locked joint reported by its drive).
 This module reads nothing and checks nothing: :mod:`uvms_pin.loading.checks` checks values.
 """
 
@@ -46,9 +62,14 @@ THRUSTER_FAULTS = ("off", "stuck", "efficiency", "reversed")
 
 #: what can go wrong with the force sensor
 FORCE_SENSOR_FAULTS = ("dropout", "bias", "spikes", "delay")
+#: the state sensors, each misreading one part of the measured state
+STATE_SENSORS = ("vehicle_pose", "joint_encoders", "velocity")
+#: what can go wrong with a joint
+JOINT_FAULTS = ("torque_limited", "locked")
 #: the kinds of fault of each component
 FAULT_KINDS = {"thruster": THRUSTER_FAULTS, "force_sensor": FORCE_SENSOR_FAULTS,
-               "joint": ("torque_limited",), "current": ("gust",), "contact_plane": ("moved",)}
+               **{sensor: FORCE_SENSOR_FAULTS for sensor in STATE_SENSORS},
+               "joint": JOINT_FAULTS, "current": ("gust",), "contact_plane": ("moved",)}
 #: the components whose faults name one of several parts (the joints' names are the
 #: model's: checked when it is built)
 NAMED = ("thruster", "contact_plane", "joint")
@@ -58,17 +79,19 @@ NAMED = ("thruster", "contact_plane", "joint")
 class FaultConfig:
     """One fault event (see the module docstring)."""
 
-    component: typing.Literal["thruster", "force_sensor", "joint", "current", "contact_plane"]
+    component: typing.Literal["thruster", "force_sensor", "vehicle_pose", "joint_encoders",
+                              "velocity", "joint", "current", "contact_plane"]
     kind: typing.Literal["off", "stuck", "efficiency", "reversed", "dropout", "bias",
-                         "spikes", "delay", "torque_limited", "gust", "moved"]
+                         "spikes", "delay", "torque_limited", "locked", "gust", "moved"]
     start: float                                 # [s] when it starts
     end: float | None = None                     # [s] when it ends; null: at the run's end
     name: str | None = None                      # a thruster's or a plane's name
     factor: float | None = None                  # efficiency: the fraction of thrust, 0..1
-    # bias [N], gust [m/s], moved [m]: inertial axes
-    value: tuple[float, float, float] | None = None
+    # force bias [N], gust [m/s], moved [m]: 3, inertial axes; a state sensor's bias: one
+    # per entry of its signal
+    value: tuple[float, ...] | None = None
     ramp_s: float = 0.0                          # gust: [s] its rise (0: a step)
     limit: float | None = None                   # torque_limited: [N m], > 0
     rate_hz: float | None = None                 # spikes: [1/s] mean rate, > 0
-    size: float | None = None                    # spikes: [N] each spike's magnitude, > 0
+    size: float | None = None                    # spikes: each spike's magnitude, > 0
     periods: int | None = None                   # delay: whole control periods, >= 1

@@ -148,16 +148,30 @@ class ThrusterConfig:
 
 
 @dataclass(frozen=True)
+class FaultDetectionConfig:
+    """The thruster fault detector of ``fault_knowledge: detected``
+    (:mod:`uvms_pin.physics.fault_detection`): a thruster is declared failed when the current
+    it draws differs from the current its model draws for its thrust by more than
+    ``current_tolerance_a + relative_tolerance |I_model|`` for ``delay_s`` without a break."""
+
+    current_tolerance_a: float = 0.5             # [A]
+    relative_tolerance: float = 0.2              # of the model's current
+    delay_s: float = 0.2                         # [s]
+
+
+@dataclass(frozen=True)
 class ActuatorsConfig:
     """Thrusters (tau = B u, eq. 7) and joint torque limits."""
 
     thrusters: tuple[ThrusterConfig, ...] = ()   # () -> an ideal 6-dof wrench actuator
     allocation: typing.Literal["pseudoinverse", "qp"] = "pseudoinverse"
     joint_torque_limit: float | None = None      # [N m], for every joint
-    # what the allocation knows of the thrusters' faults (a config's faults:): none (it
-    # allocates over every thruster), ideal (it knows at once, and allocates over the
-    # healthy ones: the pseudoinverse of B with the failed columns removed)
-    fault_knowledge: typing.Literal["none", "ideal"] = "none"
+    # what the allocation and the controller know of the faults (a config's faults:):
+    # none (it allocates over every thruster), ideal (it knows at once, and allocates over
+    # the healthy ones: the pseudoinverse of B with the failed columns removed), detected
+    # (a thruster is known to have failed once the detector below declares it)
+    fault_knowledge: typing.Literal["none", "ideal", "detected"] = "none"
+    fault_detection: FaultDetectionConfig = FaultDetectionConfig()
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ At each control instant (200 Hz in the paper), from the measured state and force
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -142,6 +143,8 @@ class ControlLoop(Controller):
         self.zeta_r_dot[:] = 0.0
         self._started = False
         self._mode = None
+        if self.ik.fixed_joints:
+            self.ik.fix_joints(())
         self.motion.reset(state)
         if self.force is not None:
             self.force.reset(state)
@@ -175,6 +178,8 @@ class ControlLoop(Controller):
         else:
             self._set_mode(False)
             zeta_F = tau_F = None
+        if measurement.locked_joints != self.ik.fixed_joints:
+            self._follow_locks(measurement)
         result = self.ik.solve(state)
         self.last_ik = result
         np.copyto(self.zeta_d, result.zeta_d)
@@ -182,6 +187,8 @@ class ControlLoop(Controller):
             np.add(self.zeta_d, zeta_F, out=self.zeta_r)
         else:
             np.copyto(self.zeta_r, self.zeta_d)
+        if self.ik.fixed_joints:        # a locked joint's reference does not move
+            self.zeta_r[[6 + j for j in self.ik.fixed_joints]] = 0.0
         if self._started:
             np.subtract(self.zeta_r, self.zeta_r_prev, out=self.zeta_r_dot)
             self.zeta_r_dot /= self.period
@@ -196,6 +203,19 @@ class ControlLoop(Controller):
         # advance the reference for the next instant
         self.q_r[:] = pin.integrate(self.model, self.q_r, self.zeta_r * self.period)
         return self.tau
+
+    def _follow_locks(self, measurement) -> None:
+        """Joints the arm reports locked are fixed in the IK from now on (their columns
+        removed, their references held where they stopped), and reported; a joint let go
+        is free again."""
+        newly = sorted(set(measurement.locked_joints) - set(self.ik.fixed_joints))
+        self.ik.fix_joints(measurement.locked_joints)
+        names = self.system.uvms.joint_names
+        for j in newly:
+            self.q_r[7 + j] = measurement.q_pin[7 + j]
+            warnings.warn(f"{config_label(self.system.config)}: joint {names[j]!r} is reported "
+                          f"locked at t = {measurement.t:.3f} s; the IK treats it as fixed "
+                          "(its column removed) from now on.", UserWarning, stacklevel=3)
 
     def telemetry(self) -> dict[str, np.ndarray]:
         """Signals recorded with the state: references, IK residuals, plugin internals.

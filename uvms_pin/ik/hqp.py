@@ -31,7 +31,7 @@ from .daqp_hierarchical import DaqpHierarchical
 from .nullspace import Damping, manipulator_primary
 from .osqp_levels import OsqpLevels
 from .result import IkResult, LevelResult
-from .solver import IkSolver, SolveTrace
+from .solver import IkSolver, SolveTrace, fixed_scaling
 from .stack import TaskStack, weights_vector
 from .status import LevelStatus, SolvePath
 from .tasks import JointLimitsTask
@@ -164,6 +164,10 @@ class HqpIK(DaqpHierarchical, QpCascade, OsqpLevels, IkSolver):
         self._range_only = [st.level_has_range[k] and not self._eq_rows[k]
                             for k in range(len(st.levels))]
         self.last_trace: SolveTrace | None = None
+
+    def fix_joints(self, joints) -> None:
+        self.fixed_joints = tuple(int(j) for j in joints)
+        self._winv_sqrt = fixed_scaling(self.weights, self.fixed_joints)
 
     # ---------------------------------------------------------------- solve
     def solve(self, state) -> IkResult:

@@ -47,7 +47,7 @@ import numpy as np
 
 from ..errors import ConfigError, InfeasibleTaskError
 from .result import IkResult, LevelResult
-from .solver import IkSolver, SolveTrace
+from .solver import IkSolver, SolveTrace, fixed_scaling
 from .stack import TaskStack, weights_vector
 from .status import LevelStatus, SolvePath
 
@@ -232,6 +232,10 @@ class NullspaceIK(IkSolver):
         self._any_range = bool(np.any(~st.is_eq))
         self._range_only = [st.level_has_range[k] and not st.is_eq[sl].any()
                             for k, sl in enumerate(st.level_slices)]
+
+    def fix_joints(self, joints) -> None:
+        self.fixed_joints = tuple(int(j) for j in joints)
+        self._winv_sqrt = fixed_scaling(self.weights, self.fixed_joints)
 
     # ---------------------------------------------------------------- solve
     def solve(self, state) -> IkResult:

@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import warnings
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from .status import SolvePath
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from ..physics.state import State
     from .result import IkResult
     from .stack import TaskStack
@@ -65,12 +66,15 @@ class IkSolver(ABC):
         weights: diagonal of W, shape (nv,).
         name: the label its results carry in :attr:`IkResult.solver`.
         last_trace: the :class:`SolveTrace` of the last solve (None before one).
+        fixed_joints: the joints :meth:`fix_joints` fixed (none at first).
     """
 
     name: str
     stack: TaskStack
     weights: np.ndarray
     last_trace: SolveTrace | None = None
+    #: the joints (0 for q_1) :meth:`fix_joints` fixed
+    fixed_joints: tuple[int, ...] = ()
 
     @abstractmethod
     def solve(self, state: State) -> IkResult:
@@ -81,6 +85,13 @@ class IkSolver(ABC):
             InfeasibleTaskError: a level is relaxed and relaxation is off.
         """
 
+    def fix_joints(self, joints: Sequence[int]) -> None:
+        """Treat ``joints`` (0 for q_1) as fixed from the next solve, and the others as free:
+        their columns of the task Jacobians are removed, so zeta_d gives them no rate (a
+        locked joint).  Back ends that scale by W^-1/2 (both of this package's) take it as an
+        infinite weight: :func:`fixed_scaling`."""
+        raise NotImplementedError(f"the IK back end {type(self).__name__} cannot fix joints.")
+
     @property
     def last_info(self) -> dict:
         """Deprecated: the last trace as a dict; use :attr:`last_trace`."""
@@ -88,3 +99,12 @@ class IkSolver(ABC):
                       "release; use last_trace (a SolveTrace).", DeprecationWarning,
                       stacklevel=2)
         return {} if self.last_trace is None else self.last_trace.as_dict()
+
+
+def fixed_scaling(weights: np.ndarray, joints: Sequence[int]) -> np.ndarray:
+    """W^-1/2 of the weighted problem u = W^1/2 zeta (eq. 15), with 0 for the fixed
+    ``joints``' dofs (6 + j): an infinite weight, which removes their columns from A W^-1/2
+    and gives them zeta_d = 0."""
+    scaling = 1.0 / np.sqrt(weights)
+    scaling[[6 + int(j) for j in joints]] = 0.0
+    return scaling

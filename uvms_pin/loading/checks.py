@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..config.fault_schema import FAULT_KINDS, NAMED
+from ..config.fault_schema import FAULT_KINDS, NAMED, STATE_SENSORS
 from ..config.goal_schema import check_goals
 from ..config.schema import (
     Config,
@@ -174,6 +174,8 @@ def _check_system(system: SystemConfig, source: str) -> None:
     if act.joint_torque_limit is not None and act.joint_torque_limit <= 0:
         raise _bad(source, "system.actuators.joint_torque_limit", act.joint_torque_limit,
                    "a limit > 0 N m (or null for none)")
+    if act.fault_knowledge == "detected":
+        _check_detection(act, source)
     force = system.sensors.force
     key = "system.sensors.force"
     if force.rate_hz <= 0:
@@ -308,9 +310,16 @@ def _check_faults(cfg: Config, source: str) -> None:
                        f"'efficiency' fault has one (this one is '{fault.kind}')")
         what = _VALUE_OF.get(fault.kind)
         if what is not None:
-            if fault.value is None or not all(math.isfinite(v) for v in fault.value):
-                raise _bad(source, f"{key}.value", fault.value, f"{what}: 3 finite numbers, "
-                           "inertial axes")
+            size = 3 if fault.component in ("force_sensor", "current", "contact_plane") else (
+                6 if fault.component == "vehicle_pose" else None)   # else: the model's size
+            if fault.component in STATE_SENSORS:
+                what = f"the {fault.component.replace('_', ' ')} sensor's bias"
+            if fault.value is None or not all(math.isfinite(v) for v in fault.value) or (
+                    size is not None and len(fault.value) != size):
+                raise _bad(source, f"{key}.value", fault.value, f"{what}: " + (
+                    "one finite number per entry of the signal" if size is None else
+                    "6 finite numbers (x y z [m], roll pitch yaw [rad])" if size == 6 else
+                    "3 finite numbers, inertial axes"))
         elif fault.value is not None:
             raise _bad(source, f"{key}.value", _fmt(fault.value), f"no value: only a "
                        f"{', '.join(map(repr, _VALUE_OF))} fault has one (this one is "
@@ -329,6 +338,28 @@ def _check_faults(cfg: Config, source: str) -> None:
                            ">= 0 s (0: a step)")
         elif fault.ramp_s != 0.0:
             raise _bad(source, f"{key}.ramp_s", fault.ramp_s, "no ramp: only a 'gust' has one")
+
+
+def _check_detection(act, source: str) -> None:
+    """``fault_knowledge: detected`` compares each thruster's current with its model's: every
+    thruster needs a model that gives its current, and the detector positive settings."""
+    key = "system.actuators.fault_knowledge"
+    if not act.thrusters:
+        raise _bad(source, key, "detected", "'none' or 'ideal': the detector watches the "
+                   "thrusters' currents, and system.actuators.thrusters is empty")
+    for t in act.thrusters:
+        if t.model != "t200":
+            raise _bad(source, key, "detected", f"thrusters whose model gives the current "
+                       f"they draw (model: t200): thruster {t.name!r} has model {t.model!r}; "
+                       "or fault_knowledge: ideal or none")
+    det = act.fault_detection
+    for name in ("current_tolerance_a", "relative_tolerance", "delay_s"):
+        value = getattr(det, name)
+        if not (math.isfinite(value) and value >= 0.0) or (name == "current_tolerance_a"
+                                                            and value == 0.0):
+            raise _bad(source, f"system.actuators.fault_detection.{name}", value,
+                       "a finite number > 0 A" if name == "current_tolerance_a" else
+                       "a finite number >= 0")
 
 
 #: the faults that carry a value, and what it is

@@ -36,6 +36,13 @@ def _check_against_model(cfg: Config, uvms: UvmsModel, label: str) -> None:
                           f"{list(joints)}; expected {n} (one per joint: "
                           f"{', '.join(uvms.joint_names) or 'none'}) or [] for zeros.")
     for i, fault in enumerate(cfg.faults):
+        size = {"joint_encoders": n, "velocity": nv}.get(fault.component)
+        if size is not None and fault.value is not None and len(fault.value) != size:
+            raise ConfigError(
+                f"{label}: key 'faults[{i}].value' has {len(fault.value)} entries "
+                f"{list(fault.value)}; expected {size}, one per entry of the "
+                f"{fault.component.replace('_', ' ')} signal ("
+                + ("q_1..q_n" if size == n else "nu_1, nu_2 and qdot") + ").")
         if fault.component == "joint" and fault.name not in uvms.joint_names:
             raise ConfigError(
                 f"{label}: key 'faults[{i}].name' is {fault.name!r}, which is not a joint of "

@@ -9,7 +9,8 @@ keeps its direction instead of each thruster being clipped on its own.  Each thr
 first-order lag u_dot = (u_cmd - u) / T, stepped exactly.  With no thrusters the vehicle
 takes its wrench as commanded (an ideal 6-dof actuator).  A thruster fault of the config
 (:mod:`uvms_pin.physics.faults`) changes what a thruster delivers, and, with
-``fault_knowledge: ideal``, the matrix the allocation uses.
+``fault_knowledge: ideal``, the matrix the allocation uses; with ``detected``, the
+allocation drops a thruster once :mod:`uvms_pin.physics.fault_detection` declares it failed.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 from ..config.fault_schema import FaultConfig
 from ..config.schema import ActuatorsConfig, ThrusterConfig
 from ..errors import ConfigError
+from .fault_detection import CurrentResidualDetector
 from .faults import ThrusterFaults
 from .thruster_models import ThrusterBank
 
@@ -131,6 +133,8 @@ class Actuators:
         delivered: the thrusts the vehicle receives (p,): :attr:`thrust` itself without
             faults, else what :attr:`faults` leaves of it.
         faults: the run's :class:`~uvms_pin.physics.faults.ThrusterFaults`, or None.
+        detector: with ``fault_knowledge: detected``, the run's
+            :class:`~uvms_pin.physics.fault_detection.CurrentResidualDetector`, else None.
         saturation: (1,): 1.0 when the applied wrench is not the commanded one (scaled down
             to the limits, or the QP's nearest reachable wrench), else 0.0 (an array, so
             that the records copy it like the other channels).
@@ -184,11 +188,12 @@ class Actuators:
             raise ConfigError(f"actuators.joint_torque_limit: expected > 0, got {self.limit}.")
         self._fault_events = tuple(faults)
         self._knows_faults = config.fault_knowledge == "ideal"
+        self._detects_faults = config.fault_knowledge == "detected"
         #: (joint index, start, end, limit) of each torque_limited fault
         self._joint_faults = tuple(
             (list(joint_names).index(f.name), float(f.start),
              math.inf if f.end is None else float(f.end), float(f.limit))
-            for f in faults if f.component == "joint")
+            for f in faults if f.component == "joint" and f.kind == "torque_limited")
         self._tau_joints = np.zeros(nv - 6)       # the joints' last command, before limits
         self._start_faults()
 
@@ -203,8 +208,12 @@ class Actuators:
         self._held_wrench = np.zeros(6)
         base = math.inf if self.limit is None else float(self.limit)
         self._joint_limit = [base] * (self.nv - 6)     # each joint's torque limit now
-        #: whether a fault may start in this run (then the Simulator calls set_time)
-        self.has_faults = self.faults is not None or bool(self._joint_faults)
+        self.detector = (CurrentResidualDetector(self.config.fault_detection, self.bank)
+                         if self._detects_faults else None)
+        #: whether a fault may start or be detected in this run (then the Simulator calls
+        #: set_time at every instant)
+        self.has_faults = (self.faults is not None or bool(self._joint_faults)
+                           or self.detector is not None)
 
     @property
     def saturated(self) -> bool:
@@ -344,15 +353,24 @@ class Actuators:
                 self._limit_joints()
                 self.joint_command[:] = self.applied[6:]
                 self.version += 1
-        if self.faults is None or not self.faults.update(t, self.delivered):
-            return
-        if self._knows_faults:  # the pseudoinverse over the working columns; 0 for the rest
-            self._alloc_B, self._held_wrench = self.faults.known_allocation(self.B)
-            working = self._alloc_B.any(axis=0)
-            self._alloc_pinv = np.zeros_like(self.B_pinv)
-            self._alloc_pinv[working] = np.linalg.pinv(self._alloc_B[:, working])
-            self._alloc_lb = np.where(working, -self.max_reverse_thrust, 0.0)
-            self._alloc_ub = np.where(working, self.max_thrust, 0.0)
-        self._last_command = None
-        self.version += 1
-        self._apply_thrust()
+        changed = self.faults is not None and self.faults.update(t, self.delivered)
+        if changed and self._knows_faults:
+            self._reallocate(*self.faults.known_allocation(self.B))
+        if self.detector is not None and self.detector.check(t, self.thrust, self.delivered):
+            # what it knows: the declared thrusters deliver nothing it can count on
+            self._reallocate(self.B * (1.0 - self.detector.declared), np.zeros(6))
+            changed = True
+        if changed:
+            self._last_command = None
+            self.version += 1
+            self._apply_thrust()
+
+    def _reallocate(self, B_known: np.ndarray, held_wrench: np.ndarray) -> None:
+        """Allocate with ``B_known`` from the next command: the pseudoinverse over its working
+        (non-zero) columns, 0 for the rest, and QP bounds of 0 for those."""
+        self._alloc_B, self._held_wrench = B_known, held_wrench
+        working = B_known.any(axis=0)
+        self._alloc_pinv = np.zeros_like(self.B_pinv)
+        self._alloc_pinv[working] = np.linalg.pinv(B_known[:, working])
+        self._alloc_lb = np.where(working, -self.max_reverse_thrust, 0.0)
+        self._alloc_ub = np.where(working, self.max_thrust, 0.0)

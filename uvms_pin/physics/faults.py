@@ -16,7 +16,8 @@ with B diag(g), g_i = 0 for a thruster off or stuck, ``factor`` for a weakened o
 for a reversed one, and takes the stuck thrusters' wrench B_i u_held,i off the command
 first.  Its pseudoinverse is the minimum-norm allocation over the healthy thrusters: the
 weighted pseudoinverse with the failed columns removed (Antonelli, *Underwater Robots*,
-3rd ed. 2014, Sec. 10.3, fault-tolerant allocation by reconfiguring the thruster matrix;
+its chapter on fault detection/tolerance strategies: fault-tolerant allocation by
+reconfiguring the thruster matrix;
 Fossen, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2011, Sec. 12.3.2).
 """
 

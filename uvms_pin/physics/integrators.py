@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from .actuators import Actuators
     from .current import Current
     from .dynamics import Dynamics
+    from .joint_locks import JointLocks
 
 
 class StepDynamics:
@@ -49,12 +50,16 @@ class StepDynamics:
         actuators: the run's actuators; :attr:`Actuators.applied` is held over a step and
             :attr:`Actuators.version` changes whenever it may have changed.
         current: the run's ocean current, held over a step.
+        locks: the run's locked joints (:mod:`uvms_pin.physics.joint_locks`), held over a
+            step; None or empty: none.
     """
 
-    def __init__(self, workspace: Dynamics, actuators: Actuators, current: Current) -> None:
+    def __init__(self, workspace: Dynamics, actuators: Actuators, current: Current,
+                 locks: JointLocks | None = None) -> None:
         self.workspace = workspace
         self.actuators = actuators
         self.current = current
+        self.locks = locks if locks else None
         self.model = workspace.model
 
     @property
@@ -70,11 +75,23 @@ class StepDynamics:
     def acceleration(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """zeta_dot at (q, zeta); a view of the workspace's buffer, valid until the next call."""
         current = None if self.current.still_water else self.current.velocity
-        return self.workspace.evaluate(q, v, self.actuators.applied, current)
+        a = self.workspace.evaluate(q, v, self.actuators.applied, current)
+        if self.locks is not None and self.locks.dofs:   # the locked joints' brake torque
+            self.locks.project(a, self.workspace.solve_mass)
+        return a
 
     def solve_mass(self, rhs: np.ndarray) -> np.ndarray:
-        """M(q)^-1 rhs at the q of the last :meth:`acceleration` call (a new array)."""
-        return self.workspace.solve_mass(rhs)
+        """M(q)^-1 rhs at the q of the last :meth:`acceleration` call (a new array); with
+        locked joints, the locked system's (their entries 0)."""
+        x = self.workspace.solve_mass(rhs)
+        if self.locks is not None and self.locks.dofs:
+            self.locks.project(x, self.workspace.solve_mass)
+        return x
+
+    def stop_locked(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The velocity just after the locks now engaged stop their joints at q (a new
+        array; :meth:`JointLocks.stop`)."""
+        return self.locks.stop(v, self.workspace.mass_matrix(q))
 
 
 class Integrator(ABC):
@@ -100,6 +117,11 @@ class Integrator(ABC):
     @abstractmethod
     def step(self, q: np.ndarray, v: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(q, zeta) after dt, as new arrays (the inputs are not modified)."""
+
+    def restart(self) -> None:
+        """Forget what was carried from the last step: the dynamics changed at this state
+        (a joint locked or let go).  Schemes that carry nothing need not override it."""
+        return None
 
 
 #: the integrators, name -> class (the shared plugin registry; no entry point group: a
@@ -165,6 +187,9 @@ class VelocityVerlet(Integrator):
         self._a_version = -1            # its version
         self._a_valid = False
         self._step = np.zeros(nv)
+
+    def restart(self) -> None:
+        self._a_valid = False
 
     def step(self, q: np.ndarray, v: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         dynamics = self.dynamics

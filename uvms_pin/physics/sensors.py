@@ -22,6 +22,7 @@ import numpy as np
 from ..config.fault_schema import FaultConfig
 from ..config.schema import ForceSensorConfig, StateSensorConfig
 from ..errors import SensorError
+from .sensor_faults import SignalFaults, active
 
 
 class ForceSensor:
@@ -93,7 +94,7 @@ class ForceSensor:
         """The force this sample reads under the faults active at t; None in a dropout."""
         force = true_force
         for fault in self.faults:
-            if not _active(fault, t):
+            if not active(fault, t):
                 continue
             if fault.kind == "dropout":
                 self.valid[0] = 0.0
@@ -115,18 +116,22 @@ class ForceSensor:
         if not self._delays:
             return now
         self._history.append(now)
-        periods = max((f.periods for f in self._delays if _active(f, t)), default=0)
+        periods = max((f.periods for f in self._delays if active(f, t)), default=0)
         return self._history[max(len(self._history) - 1 - periods, 0)]
 
 
-def _active(fault: FaultConfig, t: float) -> bool:
-    return fault.start <= t < (math.inf if fault.end is None else fault.end)
-
-
 class StateSensor:
-    """Adds white noise to the state (eta, nu, q, qdot) in paper coordinates."""
+    """Adds white noise to the state (eta, nu, q, qdot) in paper coordinates, and applies the
+    state sensors' faults (:mod:`uvms_pin.physics.sensor_faults`).
 
-    def __init__(self, config: StateSensorConfig, n_joints: int) -> None:
+    Attributes:
+        has_faults: whether a state sensor has a fault event in this run.
+        valid: (3,): 1.0 while the pose, the joint encoders and the velocity sensor each
+            deliver fresh readings, 0.0 in a dropout (the recorded ``state_valid``).
+    """
+
+    def __init__(self, config: StateSensorConfig, n_joints: int,
+                 faults: Sequence[FaultConfig] = (), period: float = math.nan) -> None:
         self.config = config
         self.n = n_joints
         self.std = np.concatenate([[config.position_noise_std] * 3,
@@ -135,10 +140,20 @@ class StateSensor:
         self.std_v = np.concatenate([[config.velocity_noise_std] * 6,
                                      [config.joint_rate_noise_std] * n_joints])
         self.noisy = bool(np.any(self.std) or np.any(self.std_v))
+        sizes = {"vehicle_pose": 6, "joint_encoders": n_joints, "velocity": 6 + n_joints}
+        #: each state sensor's faults, by component name (STATE_SENSORS' order)
+        self.signals = {name: SignalFaults([f for f in faults if f.component == name], size,
+                                           period, (config.seed, i))
+                        for i, (name, size) in enumerate(sizes.items())}
+        self.has_faults = any(s.faults for s in self.signals.values())
+        self.valid = np.ones(3)
         self.reset()
 
     def reset(self) -> None:
         self.rng = np.random.default_rng(self.config.seed)
+        for signal in self.signals.values():
+            signal.reset()
+        self.valid[:] = 1.0
 
     def measure(self, eta_q: np.ndarray, zeta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Noisy copies of [eta q] and zeta."""
@@ -146,3 +161,14 @@ class StateSensor:
             return eta_q, zeta
         return (eta_q + self.std * self.rng.standard_normal(eta_q.size),
                 zeta + self.std_v * self.rng.standard_normal(zeta.size))
+
+    def faulty(self, t: float, eta_q: np.ndarray, zeta: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, tuple[bool, bool, bool]]:
+        """([eta q], zeta, (pose, joints, velocity valid)) as the faulty sensors read them
+        at the control instant t (new arrays).  Call it once per control instant."""
+        signals = self.signals
+        pose, pose_ok = signals["vehicle_pose"].read(t, eta_q[:6])
+        joints, joints_ok = signals["joint_encoders"].read(t, eta_q[6:])
+        velocity, velocity_ok = signals["velocity"].read(t, zeta)
+        self.valid[:] = (pose_ok, joints_ok, velocity_ok)
+        return np.concatenate([pose, joints]), velocity, (pose_ok, joints_ok, velocity_ok)

@@ -151,6 +151,14 @@ class ThrusterBank:
         if not self.has_dynamics:
             self.thrust[:] = self.target
 
+    def current_at(self, thrust: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """[A] into ``out``: the current each thruster draws while it delivers ``thrust``
+        [N] (p,), through its model's command (NaN for a model that gives none)."""
+        wanted = np.clip(thrust, -self.max_reverse, self.max_forward)
+        for model, idx, _ in self._groups:
+            out[idx] = model.current(np.asarray(model.command(wanted[idx]), dtype=float))
+        return out
+
     def step(self, dt: float, out: np.ndarray | None = None) -> np.ndarray:
         """Advance the dynamics by dt (the targets held); the thrusts into ``out`` too."""
         for _, idx, dyn in self._groups:

@@ -32,6 +32,11 @@ class Measurement:
             environment, inertial axes [N], (3,).  The force sensor's reading at t.
         force_valid: False while the force sensor is in a dropout (a config's faults:):
             ``force`` is then the last reading it took, held.
+        pose_valid, joints_valid, velocity_valid: False while the vehicle pose, the joint
+            encoders or the velocity sensor is in a dropout: that part of ``q_pin`` or
+            ``v`` is then the last reading, held.
+        locked_joints: the joints (0 for q_1) the arm reports locked (a ``locked`` joint
+            fault, with ``system.actuators.fault_knowledge`` ideal or detected).
     """
 
     t: float
@@ -39,6 +44,10 @@ class Measurement:
     v: np.ndarray
     force: np.ndarray
     force_valid: bool = True
+    pose_valid: bool = True
+    joints_valid: bool = True
+    velocity_valid: bool = True
+    locked_joints: tuple[int, ...] = ()
 
 
 class Controller(ABC):

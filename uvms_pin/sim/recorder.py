@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..config.fault_schema import STATE_SENSORS
 from ..errors import UvmsError
 
 
@@ -50,6 +51,18 @@ def _sensor_faults(system) -> bool:
     return any(f.component == "force_sensor" for f in system.config.faults)
 
 
+def _detects(system) -> bool:
+    return system.config.system.actuators.fault_knowledge == "detected"
+
+
+def _state_sensor_faults(system) -> bool:
+    return any(f.component in STATE_SENSORS for f in system.config.faults)
+
+
+def _locks(system) -> bool:
+    return any(f.kind == "locked" for f in system.config.faults)
+
+
 def _n_thrusters(system) -> int:
     return len(system.config.system.actuators.thrusters)
 
@@ -79,9 +92,19 @@ RUN_CHANNELS: tuple[Channel, ...] = (
     # a run with thruster faults: each thruster's fault code (0 healthy; physics.faults)
     Channel("thruster_fault", lambda s: (_n_thrusters(s),) if _thruster_faults(s) else None,
             "data.actuators.faults.codes"),
+    # fault_knowledge: detected: 1 for each thruster the detector has declared failed
+    Channel("thruster_detected", lambda s: (_n_thrusters(s),) if _detects(s) else None,
+            "data.actuators.detector.declared"),
     # a run with force-sensor faults: 1 while the sensor samples, 0 in a dropout
     Channel("force_valid", lambda s: (1,) if _sensor_faults(s) else None,
             "data.force_sensor.valid"),
+    # a run with state-sensor faults: 1 while the pose, the joint encoders and the velocity
+    # sensor each deliver fresh readings, 0 in a dropout (at the control instants)
+    Channel("state_valid", lambda s: (3,) if _state_sensor_faults(s) else None,
+            "data.state_sensor.valid"),
+    # a run with locked-joint faults: 1 for each joint locked now
+    Channel("joint_locked", lambda s: (s.n_joints,) if _locks(s) else None,
+            "data.locks.locked"),
 )
 
 

@@ -8,7 +8,8 @@ one :class:`RunData` per run, so two runs on one System never see each other:
 * ``current``: the ocean current's state (its Gauss-Markov speed and generator);
 * ``actuators``: the thrusters' lag states, their faults and the applied generalized
   force;
-* ``force_sensor``, ``state_sensor``: filters, sample clocks and noise generators;
+* ``locks``: which joints are locked now (a ``locked`` joint fault);
+* ``force_sensor``, ``state_sensor``: filters, sample clocks, noise generators and faults;
 * ``integrator``: the scheme and its cache, with an evaluation workspace
   (Pinocchio data, hydrodynamic scratch) that nothing else uses, on the System's
   :class:`~uvms_pin.physics.dynamics.DynamicsModel` (its constants, built once);
@@ -25,6 +26,7 @@ from ..physics.actuators import Actuators
 from ..physics.contact import ContactState
 from ..physics.current import Current
 from ..physics.integrators import Integrator, StepDynamics, integrator_class
+from ..physics.joint_locks import JointLocks
 from ..physics.probe import OutputProbe
 from ..physics.sensors import ForceSensor, StateSensor
 
@@ -44,6 +46,7 @@ class RunData:
     state_sensor: StateSensor
     integrator: Integrator
     probe: OutputProbe
+    locks: JointLocks
 
     @classmethod
     def create(cls, system: System, config: SimulationConfig) -> RunData:
@@ -58,10 +61,12 @@ class RunData:
         current = Current(sysc.current, system.config.faults)
         actuators = Actuators(sysc.actuators, system.nv, system.config.faults,
                               system.uvms.joint_names)
+        locks = JointLocks(system.config.faults, system.uvms.joint_names)
         workspace = system.dynamics_model.create_data(contact_state)  # shared constants
-        integrator = integrator_cls(StepDynamics(workspace, actuators, current))
+        integrator = integrator_cls(StepDynamics(workspace, actuators, current, locks))
         force_sensor = ForceSensor(sysc.sensors.force, system.config.faults)
-        return cls(contact_state, current, actuators, force_sensor,
-                   StateSensor(sysc.sensors.state, system.n_joints), integrator,
+        state_sensor = StateSensor(sysc.sensors.state, system.n_joints, system.config.faults,
+                                   1.0 / config.control_rate_hz)
+        return cls(contact_state, current, actuators, force_sensor, state_sensor, integrator,
                    OutputProbe(system.model, system.contacts,
-                               system.end_effector_frame, contact_state))
+                               system.end_effector_frame, contact_state), locks)

@@ -208,6 +208,8 @@ class Run:
         self.telemetry: TelemetryChannels | None = None
         self.k_record = 0
         self._forces_flat = data.probe.contact.forces.reshape(-1)
+        # the arm's drives report a locked joint when the faults are known (ideal, detected)
+        self._reports_locks = system.config.system.actuators.fault_knowledge != "none"
         if self.controller is not None:
             self.controller.reset(state, simulator.control_period)
         self.wall_time = 0.0
@@ -233,11 +235,15 @@ class Run:
     def _instant(self) -> None:
         data, k, dt = self.data, self.k, self.dt
         t = k * dt
-        q, v = self.q, self.v
         if data.contact_state.moves:
             data.contact_state.set_time(t)
         if data.actuators.has_faults:
             data.actuators.set_time(t)
+        if data.locks and data.locks.update(t):
+            if data.locks.dofs:        # a lock engages: its joint stops (an impulse)
+                self.v = data.integrator.dynamics.stop_locked(self.q, self.v)
+            data.integrator.restart()
+        q, v = self.q, self.v
         control = k % self.control_every == 0
         record = k % self.record_every == 0 and self.k_record < self.n_records
         sensor = data.force_sensor
@@ -293,14 +299,18 @@ class Run:
     def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> Measurement:
         data = self.data
         sensor = data.state_sensor
-        if sensor.noisy:
+        state_valid = (True, True, True)
+        if sensor.noisy or sensor.has_faults:
             eta, joints = kin.pin_q_to_paper(q)
             eta_q, v_meas = sensor.measure(np.concatenate([eta, joints]), v)
+            if sensor.has_faults:
+                eta_q, v_meas, state_valid = sensor.faulty(t, eta_q, v_meas)
             q_meas = kin.paper_to_pin_q(eta_q[:6], eta_q[6:])
         else:
             q_meas, v_meas = q.copy(), v.copy()
         force, valid = data.force_sensor.at_control(t)
-        return Measurement(t, q_meas, v_meas, force, valid)
+        locked = data.locks.joints if self._reports_locks else ()
+        return Measurement(t, q_meas, v_meas, force, valid, *state_valid, locked)
 
     def _record(self, t: float) -> None:
         k_rec = self.k_record
