@@ -154,8 +154,8 @@ class FaultDetectionConfig:
     it draws differs from the current its model draws for its thrust by more than
     ``current_tolerance_a + relative_tolerance |I_model|`` for ``delay_s`` without a break."""
 
-    current_tolerance_a: float = 0.5             # [A]
-    relative_tolerance: float = 0.2              # of the model's current
+    current_tolerance_a: float = 0.1             # [A]
+    relative_tolerance: float = 0.1              # of the model's current
     delay_s: float = 0.2                         # [s]
 
 
