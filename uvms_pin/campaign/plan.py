@@ -63,7 +63,7 @@ class ResolvedParameter:
             kind = p.kinds[min(int(u[1] * len(p.kinds)), len(p.kinds) - 1)]
             fault = {"component": p.component or "thruster", "name": name, "kind": kind,
                      "start": float(p.low + (p.high - p.low) * u[2])}
-            if p.factor is not None:
+            if p.factor is not None and kind == "efficiency":  # the others take none
                 fault["factor"] = float(p.factor)
             return [fault]
         if d == "horizontal":

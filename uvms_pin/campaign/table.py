@@ -67,7 +67,8 @@ def build_rows(records: Iterable[Mapping], parameter_columns: list[str], criteri
     return columns, rows
 
 
-def _cell(value: Any) -> str:
+def csv_cell(value: Any) -> str:
+    """A value as results.csv writes it."""
     if value is None:
         return ""
     if isinstance(value, float):
@@ -83,7 +84,7 @@ def table_csv(columns: list[str], rows: list[dict[str, Any]]) -> str:
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)
     for row in rows:
-        writer.writerow([_cell(row.get(c)) for c in columns])
+        writer.writerow([csv_cell(row.get(c)) for c in columns])
     return buf.getvalue()
 
 
