@@ -404,3 +404,17 @@ def test_a_fault_axis_without_a_kind_is_refused(tmp_path) -> None:
                             "names": ["t1"], "kinds": [], "low": 0.0, "high": 1.0}]}
     with pytest.raises(ConfigError, match="at least one name and one kind"):
         load_campaign(write_campaign(tmp_path, data))
+
+
+def test_a_diverged_run_has_its_time_in_the_table():
+    from uvms_pin.campaign.table import build_rows
+
+    records = [{"run": 0, "status": "ok", "metrics": {"peak_force_n": 3.0}, "error": None,
+                "wall_time_s": 1.0},
+               {"run": 1, "status": "failed", "metrics": None, "diverged_at_s": 0.735,
+                "error": "SimulationDiverged: simulation diverged at t = 0.7350 s",
+                "wall_time_s": 0.2}]
+    columns, rows = build_rows(records, [], [])
+    assert "diverged_at_s" in columns
+    assert [r["diverged_at_s"] for r in rows] == [None, 0.735]
+    assert [r["pass"] for r in rows] == [True, False]     # no criteria: a finished run passes

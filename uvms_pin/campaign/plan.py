@@ -339,7 +339,8 @@ def make_plan(spec: CampaignSpec, dry_run: bool = True) -> Plan:
     probe = build(-1, np.full(int(offsets[-1]), 0.5), points[0], np.zeros(n_seeds, int))
     parameter_columns = list(probe.columns)
     plot_columns = [c for p in params for c in p.plot_columns(probe.values[p.spec.label])]
-    clash = set(parameter_columns) & {"run", "status", "error", "wall_time_s", "pass"}
+    clash = set(parameter_columns) & {"run", "status", "error", "diverged_at_s", "wall_time_s",
+                                     "pass"}
     if clash:
         raise ConfigError(f"{spec.source}: parameter names {sorted(clash)} are reserved "
                           "table columns; give another `name:`.")

@@ -52,7 +52,7 @@ def build_rows(records: Iterable[Mapping], parameter_columns: list[str], criteri
         metric_cols.extend(k for k in m if k not in metric_cols)
     crit_cols = [f"pass.{c.name}" for c in criteria]
     columns = ["run", "status", "pass", *crit_cols, *parameter_columns, *metric_cols,
-               "error", "wall_time_s"]
+               "error", "diverged_at_s", "wall_time_s"]
     rows = []
     for r, m in zip(records, flat, strict=True):
         ok = [c(m) for c in criteria]
@@ -62,6 +62,7 @@ def build_rows(records: Iterable[Mapping], parameter_columns: list[str], criteri
         row.update({c: params.get(c) for c in parameter_columns})
         row.update({c: m.get(c) for c in metric_cols})
         row["error"] = r.get("error")
+        row["diverged_at_s"] = r.get("diverged_at_s")   # [s] a run that diverged, else None
         row["wall_time_s"] = r.get("wall_time_s")
         rows.append(row)
     return columns, rows
