@@ -15,11 +15,8 @@ from .console import (
     EXIT_PIPE_CLOSED,
     PRINTED,
     ClosedPipeGuard,
-    print_summary,
-    print_warnings,
-    read_summary,
+    print_warning,
     show_warning,
-    warnings_after,
 )
 from .errors import UvmsError
 
@@ -117,38 +114,25 @@ def _run_targets(configs: list[str], out: str | None) -> list[tuple[str, object]
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    """Run each config; exit 2 on a refusal, 3 when a run finished but missed a goal
+    """Run each config (several on worker processes, uvms_pin.run_pool); exit 2 on a
+    refusal, 3 when a run finished but missed a goal
     (``uvms_pin.analysis.goals.EXIT_GOALS_FAILED``), else 0."""
-    from .analysis.feasibility import check_feasibility
-    from .analysis.goals import EXIT_GOALS_FAILED, GoalOutcome
-    from .outputs.run_folder import check_output_folder
-    from .runner import build_simulator, run_config
+    from .analysis.goals import EXIT_GOALS_FAILED
+    from .run_pool import run_here, run_in_workers, worker_count
 
     _load_plugin_options(args)
     targets = _run_targets(args.config, args.out)
     args.interrupt_hint = "no output folder was replaced by the interrupted run"
-    simulators = []
-    for config, folder in targets:               # every check before the first run
-        check_output_folder(folder.resolve())
-        simulators.append(build_simulator(config))
-        check_feasibility(simulators[-1].system)  # the actuators can hold it, or refuse
+    jobs = worker_count(args.jobs, len(targets))
+    reports = (run_here(targets, args.quiet) if jobs == 1 else
+               run_in_workers(targets, jobs, args.quiet, args.plugin or ()))
     failed = []
-    for simulator, (_config, out) in zip(simulators, targets, strict=True):
-        with warnings_after() as caught:
-            written = run_config(simulator, out, progress=not args.quiet, check=False)
-        print_warnings(caught)
-        summary = read_summary(out / "summary.json")
-        if not args.quiet:
-            for path in written:
-                print(f"wrote {path}")
-            if summary is not None:
-                print_summary(summary, simulator.system.config)
-        goals = (summary or {}).get("goals", [])
-        for goal in goals:
-            if not args.quiet or not goal["passed"]:
-                print("  " + GoalOutcome(**goal).line())
-        if any(not g["passed"] for g in goals):
-            failed.append(simulator.system.config.name)
+    for warnings_before, report in reports:
+        for text in (*warnings_before, *report.warnings):
+            print_warning(text)
+        sys.stdout.write(report.text)
+        if report.goals_missed:
+            failed.append(report.name)
     if failed:
         print(f"uvms-pin: goals missed by {', '.join(failed)} (exit {EXIT_GOALS_FAILED})",
               file=sys.stderr)
@@ -266,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="output folder (default: out/<config name>; with several "
                                    "configs, one subfolder each)")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no messages")
+    run.add_argument("--jobs", "-j", type=int, metavar="N",
+                     help="with several configs, run them on N worker processes (default: "
+                          "one per core; 1: one after the other in this process)")
     run.add_argument("--plugin", action="append", metavar="MODULE_OR_FILE",
                      help="import a plugin module or .py file first (repeatable; "
                           "docs/plugins.md)")

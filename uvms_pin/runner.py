@@ -41,10 +41,12 @@ def build_simulator(config: str | Path | Mapping | Config | System) -> Simulator
 
 
 def run_config(config: str | Path | Mapping | Config | Simulator, out_dir: str | Path,
-               progress: bool = True, check: bool = True) -> list[Path]:
+               progress: bool = True, check: bool = True, bar_position: int = 0
+               ) -> list[Path]:
     """Simulate ``config`` and write ``results.npz``, figures, ``summary.json`` (with its
     goals judged) and the replay into ``out_dir``, replacing that folder as a whole.
-    Returns the written paths.
+    Returns the written paths.  ``bar_position``: the progress bar's line (several runs
+    at once).
 
     Raises:
         FeasibilityError: (``check``) the actuators cannot hold the system
@@ -61,7 +63,7 @@ def run_config(config: str | Path | Mapping | Config | Simulator, out_dir: str |
     check_output_folder(out_dir)
     check_free_space(out_dir, estimate_output_bytes(simulator))
     with staging_folder(out_dir) as staging:
-        result = _simulate(simulator, progress)
+        result = _simulate(simulator, progress, bar_position)
         names = ["results.npz"]
         _writing(out_dir, lambda: result.save(staging / "results.npz"))
         names += _writing(out_dir, lambda: write_reports(simulator, result, staging))
@@ -69,7 +71,7 @@ def run_config(config: str | Path | Mapping | Config | Simulator, out_dir: str |
     return [out_dir / name for name in names]
 
 
-def _simulate(simulator: Simulator, progress: bool):
+def _simulate(simulator: Simulator, progress: bool, position: int = 0):
     """Run the simulator, with a progress bar that names the config."""
     run = simulator.start()
     bar = None
@@ -77,7 +79,7 @@ def _simulate(simulator: Simulator, progress: bool):
         from tqdm import tqdm
 
         bar = tqdm(total=run.n_steps, unit="step", mininterval=0.5, leave=False,
-                   desc=simulator.system.config.name)
+                   desc=simulator.system.config.name, position=position)
     try:
         while not run.done:
             run.advance(1000)

@@ -30,13 +30,14 @@ FLOORS = (
     ("validation",),
     ("campaign",),
     ("console",),
+    ("run_pool",),
     ("cli",),
     ("",),                  # uvms_pin/__init__.py, the public names
 )
 FLOOR_OF = {top: i for i, tops in enumerate(FLOORS) for top in tops}
 #: what the physics must never reach (the issue-26 example rule, stated on its own)
 ABOVE_PHYSICS = ("sim", "ik", "control", "loading", "analysis", "outputs", "compose",
-                 "runner", "validation", "campaign", "console", "cli")
+                 "runner", "validation", "campaign", "console", "run_pool", "cli")
 
 
 def _module_name(path: Path) -> str:

@@ -107,7 +107,7 @@ class ProcessExecutor:
                                    initializer=_worker_init, initargs=(os.getpid(),))
         try:
             # spawned children inherit the environment when the first submit starts them
-            with _environment(_SINGLE_THREAD_ENV):
+            with single_threaded_children():
                 futures = [pool.submit(run_task, t) for t in tasks]
             for future in as_completed(futures):
                 try:
@@ -232,8 +232,10 @@ def make_executor(serial: bool = False, jobs: int | None = None, workers: int | 
 
 
 @contextlib.contextmanager
-def _environment(values: Mapping[str, str]) -> Iterator[None]:
-    """Set environment variables for the duration of the block (unset ones are kept)."""
+def single_threaded_children() -> Iterator[None]:
+    """Within the block, processes started get one BLAS/OpenMP thread each (one run per
+    core), unless the user set those variables."""
+    values = _SINGLE_THREAD_ENV
     old = {k: os.environ.get(k) for k in values}
     os.environ.update({k: v for k, v in values.items() if old[k] is None})
     try:
