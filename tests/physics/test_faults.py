@@ -386,3 +386,25 @@ def test_a_fault_on_a_joint_the_model_lacks_is_named_when_the_system_loads(tmp_p
     path.write_text(yaml.safe_dump(raw))
     with pytest.raises(ConfigError, match=r"faults\[0\]\.limit.*> 0 N m"):
         load_system(path)
+
+
+def test_every_fault_event_has_its_own_active_channel(tmp_path):
+    import yaml
+
+    from uvms_pin.runner import build_simulator
+
+    faults = [{"component": "thruster", "name": "t3", "kind": "off", "start": 0.2, "end": 0.4},
+              {"component": "joint", "name": "alpha_axis_c", "kind": "torque_limited",
+               "limit": 1.0, "start": 0.3},
+              {"component": "current", "kind": "gust", "value": [0.1, 0.0, 0.0],
+               "start": 0.1, "end": 0.25}]
+    path = tmp_path / "faults.yaml"
+    path.write_text(yaml.safe_dump({"extends": str(CONFIGS / "bluerov2_alpha5_hover.yaml"),
+                                    "faults": faults, "simulation": {"duration": 0.5}}))
+    result = build_simulator(path).run()
+    active, t = result.arrays["fault_active"], result.t
+    assert active.shape == (t.size, 3)
+    for column, fault in enumerate(faults):
+        end = fault.get("end", np.inf)
+        expected = (t >= fault["start"] - 1e-12) & (t < end - 1e-12)
+        assert np.array_equal(active[:, column] == 1.0, expected), fault

@@ -89,6 +89,9 @@ RUN_CHANNELS: tuple[Channel, ...] = (
             "data.actuators.bank.command"),
     Channel("thruster_current", lambda s: (_n_thrusters(s),) if _modelled(s) else None,
             "data.actuators.bank.current"),
+    # a run with faults: 1 while each event of the config's faults: acts (its order)
+    Channel("fault_active", lambda s: (len(s.config.faults),) if s.config.faults else None,
+            "data.fault_timeline.active"),
     # a run with thruster faults: each thruster's fault code (0 healthy; physics.faults)
     Channel("thruster_fault", lambda s: (_n_thrusters(s),) if _thruster_faults(s) else None,
             "data.actuators.faults.codes"),

@@ -44,7 +44,11 @@ class Result:
             * with a control loop: ``x_ee_ref`` (the end-effector reference; or
               ``x_primary_ref`` when the primary task is on another frame), ``f_des``,
               ``zeta_d``, ``zeta_r``, ``q_pin_r``, ``tau_M``, ``tau_F``, ``in_contact``,
-              ``ik_residuals``, ``ik_relaxed``, and the plugins' ``motion_*``, ``force_*``.
+              ``ik_residuals``, ``ik_relaxed``, and the plugins' ``motion_*``, ``force_*``;
+            * with faults (docs/faults.md): ``fault_active`` (N, events) 1 while each
+              event acts, and as they apply ``thruster_fault``, ``thruster_detected``
+              (N, p), ``force_valid`` (N, 1), ``state_valid`` (N, 3), ``joint_locked``
+              (N, n).
         config: the configuration mapping it ran (JSON-serialisable).
         meta: names of planes, thrusters, joints, wall time, saturation count, ...
     """

@@ -9,6 +9,7 @@ one :class:`RunData` per run, so two runs on one System never see each other:
 * ``actuators``: the thrusters' lag states, their faults and the applied generalized
   force;
 * ``locks``: which joints are locked now (a ``locked`` joint fault);
+* ``fault_timeline``: which fault events act now (the recorded ``fault_active``);
 * ``force_sensor``, ``state_sensor``: filters, sample clocks, noise generators and faults;
 * ``integrator``: the scheme and its cache, with an evaluation workspace
   (Pinocchio data, hydrodynamic scratch) that nothing else uses, on the System's
@@ -29,6 +30,7 @@ from ..physics.integrators import Integrator, StepDynamics, integrator_class
 from ..physics.joint_locks import JointLocks
 from ..physics.probe import OutputProbe
 from ..physics.sensors import ForceSensor, StateSensor
+from .fault_timeline import FaultTimeline
 
 if TYPE_CHECKING:
     from ..config import SimulationConfig
@@ -47,6 +49,7 @@ class RunData:
     integrator: Integrator
     probe: OutputProbe
     locks: JointLocks
+    fault_timeline: FaultTimeline
 
     @classmethod
     def create(cls, system: System, config: SimulationConfig) -> RunData:
@@ -69,4 +72,5 @@ class RunData:
                                    1.0 / config.control_rate_hz)
         return cls(contact_state, current, actuators, force_sensor, state_sensor, integrator,
                    OutputProbe(system.model, system.contacts,
-                               system.end_effector_frame, contact_state), locks)
+                               system.end_effector_frame, contact_state), locks,
+                   FaultTimeline(system.config.faults))

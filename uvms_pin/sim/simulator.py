@@ -315,6 +315,8 @@ class Run:
     def _record(self, t: float) -> None:
         k_rec = self.k_record
         self.times[k_rec] = t
+        if self.data.fault_timeline:
+            self.data.fault_timeline.update(t)
         self.channels.write(k_rec, self._samples(self))
         if self.controller is not None:
             signals = self.controller.telemetry()
