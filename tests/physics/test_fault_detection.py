@@ -101,3 +101,19 @@ def test_a_bad_detector_setting_is_named(tmp_path):
     with pytest.raises(ConfigError, match=r"fault_detection\.delay_s' is -1\.0"):
         load_config(path)
 
+
+
+def test_an_off_thruster_draws_no_current_in_the_records(tmp_path):
+    from uvms_pin.runner import build_simulator
+
+    path = tmp_path / "off.yaml"
+    path.write_text(yaml.safe_dump({
+        "extends": str(CONFIGS / "bluerov2_alpha5_hover_thruster_lost.yaml"),
+        "simulation": {"duration": 11.0}}))
+    result = build_simulator(path).run()
+    i = result.meta["thrusters"].index("t3")
+    after = result.t >= 10.0 + 0.01
+    assert np.all(result.thruster_current[after, i] == 0.0)
+    assert np.any(result.thruster_current[~after, i] > 0.0)
+    others = [k for k in range(8) if k != i]
+    assert np.any(result.thruster_current[after][:, others] > 0.0)

@@ -183,6 +183,7 @@ class Actuators:
         self._scratch = np.zeros(self._n)
         self._decay_dt = -1.0
         self._decay = np.zeros(len(self.names))
+        self._current_drawn = np.zeros(len(self.names))
         self.limit = config.joint_torque_limit
         if self.limit is not None and self.limit <= 0:
             raise ConfigError(f"actuators.joint_torque_limit: expected > 0, got {self.limit}.")
@@ -364,6 +365,15 @@ class Actuators:
             self._last_command = None
             self.version += 1
             self._apply_thrust()
+
+    @property
+    def current_drawn(self) -> np.ndarray:
+        """[A] (p,) the current each modelled thruster draws (the recorded
+        ``thruster_current``): that of its command's static thrust, or, in a run with
+        thruster faults, that of the thrust it delivers (an off thruster draws none)."""
+        if self.faults is None:
+            return self.bank.current
+        return self.bank.current_at(self.delivered, self._current_drawn)
 
     def _reallocate(self, B_known: np.ndarray, held_wrench: np.ndarray) -> None:
         """Allocate with ``B_known`` from the next command: the pseudoinverse over its working

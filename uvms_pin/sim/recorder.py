@@ -88,7 +88,7 @@ RUN_CHANNELS: tuple[Channel, ...] = (
     Channel("thruster_command", lambda s: (_n_thrusters(s),) if _modelled(s) else None,
             "data.actuators.bank.command"),
     Channel("thruster_current", lambda s: (_n_thrusters(s),) if _modelled(s) else None,
-            "data.actuators.bank.current"),
+            "data.actuators.current_drawn"),
     # a run with faults: 1 while each event of the config's faults: acts (its order)
     Channel("fault_active", lambda s: (len(s.config.faults),) if s.config.faults else None,
             "data.fault_timeline.active"),
