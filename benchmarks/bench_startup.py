@@ -13,6 +13,11 @@ are compiled or loaded before the first step):
 
 The time is the wall time of the whole process (``python -c ...``), as a user waits for
 it.  Issue 27's bound: ``first`` at most 1.5 s above ``before``, ``cached`` not above it.
+
+``--other PATH`` adds a second checkout of this package (e.g. a copy from before a change
+to the kernels) to the same rounds, as ``other first`` and ``other cached``, so that both
+are measured under the same load.  Where a first run's time goes, kernel by kernel:
+benchmarks/bench_compile.py.
 """
 
 from __future__ import annotations
@@ -46,14 +51,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", type=Path, required=True, help="the other checkout")
     parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--other", type=Path, help="another checkout of this package")
     args = parser.parse_args(argv)
     times: dict[str, list[float]] = {"before": [], "first": [], "cached": []}
+    if args.other:
+        times.update({"other first": [], "other cached": []})
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.rounds):
             cache = Path(tmp) / f"round{k}"
             cache.mkdir()
             cases = [("before", args.baseline.resolve(), None), ("first", ROOT, cache),
                      ("cached", ROOT, cache)]
+            if args.other:
+                other = Path(tmp) / f"other{k}"
+                other.mkdir()
+                cases += [("other first", args.other.resolve(), other),
+                          ("other cached", args.other.resolve(), other)]
             if k % 2:        # the baseline last in odd rounds; first always before cached
                 cases = cases[1:] + cases[:1]
             for name, checkout, folder in cases:
@@ -64,6 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"median of {args.rounds} rounds: before {med['before']:.2f} s, first run "
           f"{med['first']:.2f} s ({med['first'] - med['before']:+.2f} s), cached "
           f"{med['cached']:.2f} s ({med['cached'] - med['before']:+.2f} s)")
+    if args.other:
+        print(f"{args.other}: first run {med['other first']:.2f} s "
+              f"({med['other first'] - med['before']:+.2f} s), cached "
+              f"{med['other cached']:.2f} s ({med['other cached'] - med['before']:+.2f} s)")
     return 0
 
 

@@ -11,7 +11,7 @@ f_i is the force on the environment (eq. 12); the robot receives -J_pos^T f_i (e
 J_pos the frame's linear Jacobian, inertial axes.  :func:`penetrations` runs over all
 planes and says which frames touch; the caller asks Pinocchio for a touching frame's
 Jacobian (and, for a damped plane, its velocity) and :func:`frame_forces` adds that frame's
-planes.  ``cache=True``: see :mod:`uvms_pin.physics.hydro_kernel`.
+planes.  ``cache=True`` and ``no_cfunc_wrapper``: see :mod:`uvms_pin.physics.hydro_kernel`.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def penetrations(positions: np.ndarray, frame_ids: np.ndarray, plane_frames: np.ndarray,
                  normals: np.ndarray, offsets: np.ndarray, delta: np.ndarray,
                  forces: np.ndarray, touching: np.ndarray) -> bool:
@@ -52,7 +52,7 @@ def penetrations(positions: np.ndarray, frame_ids: np.ndarray, plane_frames: np.
     return any_touching
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def frame_forces(planes: np.ndarray, delta: np.ndarray, normals: np.ndarray,
                  stiffness: np.ndarray, damping: np.ndarray, velocity: np.ndarray,
                  jacobian: np.ndarray, forces: np.ndarray, generalized: np.ndarray,

@@ -20,6 +20,9 @@ Plain loops over 3- and 6-vectors: on arrays this small NumPy's cost is its per-
 overhead, which a compiled loop does not have, and the loop reads as the formula.
 ``cache=True`` keeps the machine code in ``__pycache__`` next to this file (numba's user
 cache directory when that is read only; ``NUMBA_CACHE_DIR`` overrides both).
+``no_cfunc_wrapper``: numba builds no C-callable wrapper, only the Python one the kernels
+are called through, one function fewer to compile each (a fresh install compiles every
+kernel in its first run: benchmarks/bench_compile.py times each).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def _add_matvec(M: np.ndarray, x: np.ndarray, scale: float, out: np.ndarray) -> None:
     """out += scale M x (6x6 times 6)."""
     for i in range(6):
@@ -38,7 +41,7 @@ def _add_matvec(M: np.ndarray, x: np.ndarray, scale: float, out: np.ndarray) -> 
         out[i] += scale * s
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def _add_cross(a: np.ndarray, b: np.ndarray, scale: float, out: np.ndarray) -> None:
     """out += scale (a x b) for 3-vectors."""
     out[0] += scale * (a[1] * b[2] - a[2] * b[1])
@@ -46,7 +49,7 @@ def _add_cross(a: np.ndarray, b: np.ndarray, scale: float, out: np.ndarray) -> N
     out[2] += scale * (a[0] * b[1] - a[1] * b[0])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def body_wrenches(M_A: np.ndarray, D_l: np.ndarray, d_q: np.ndarray, r_b: np.ndarray,
                   weight_of_water: np.ndarray,
                   added_mass: bool, added_coriolis: bool, linear_damping: bool,

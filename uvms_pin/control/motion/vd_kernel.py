@@ -14,6 +14,12 @@ Pinocchio's order [linear; angular] (rows 0-2 and 3-5 of a 6-vector or of a regr
   with the projection on [lo, hi].
 
 Each kernel writes into the caller's buffers and returns nothing.
+
+Kept short to compile (issue 27: a first run compiles every kernel): the robust quaternion
+extraction is written into body_errors rather than called (a helper function is compiled on
+its own, and its array of four it created is NumPy code to compile too), in the same
+arithmetic, so the results are bit for bit the same; ``no_cfunc_wrapper``: see
+:mod:`uvms_pin.physics.hydro_kernel`.
 """
 
 from __future__ import annotations
@@ -31,41 +37,7 @@ NET_WEIGHT = RESTORING_COLUMNS["net_weight"].start
 NET_MOMENT = RESTORING_COLUMNS["net_moment"].start
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _robust_quaternion(Rt: np.ndarray, b: int) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of the rotation Rt[b], unit norm: Eigen's ``Quaternion(Matrix3)``
-    (Shepperd's largest-pivot method, as ``pin.Quaternion``), then normalised."""
-    m = Rt[b]
-    t = m[0, 0] + m[1, 1] + m[2, 2]
-    q = np.zeros(4)  # x y z w
-    if t > 0.0:
-        t = math.sqrt(t + 1.0)
-        q[3] = 0.5 * t
-        t = 0.5 / t
-        q[0] = (m[2, 1] - m[1, 2]) * t
-        q[1] = (m[0, 2] - m[2, 0]) * t
-        q[2] = (m[1, 0] - m[0, 1]) * t
-    else:
-        i = 0
-        if m[1, 1] > m[0, 0]:
-            i = 1
-        if m[2, 2] > m[i, i]:
-            i = 2
-        j = (i + 1) % 3
-        k = (j + 1) % 3
-        t = math.sqrt(m[i, i] - m[j, j] - m[k, k] + 1.0)
-        q[i] = 0.5 * t
-        t = 0.5 / t
-        q[3] = (m[k, j] - m[j, k]) * t
-        q[j] = (m[j, i] + m[i, j]) * t
-        q[k] = (m[k, i] + m[i, k]) * t
-    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if norm > 0.0:
-        return q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
-    return q[0], q[1], q[2], q[3]
-
-
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def body_errors(R: np.ndarray, p: np.ndarray, v: np.ndarray, R_d: np.ndarray,
                 p_d: np.ndarray, v_d: np.ndarray, lam: np.ndarray, Rt: np.ndarray,
                 dp: np.ndarray, e: np.ndarray, eta: np.ndarray, s: np.ndarray,
@@ -100,8 +72,11 @@ def body_errors(R: np.ndarray, p: np.ndarray, v: np.ndarray, R_d: np.ndarray,
             for k in range(3):
                 acc += dp[b, k] * R[b, k, j]
             e[b, j] = acc
-        # eq. 22, attitude: eta~ from the trace
-        eta[b] = 0.5 * math.sqrt(max(Rt[b, 0, 0] + Rt[b, 1, 1] + Rt[b, 2, 2] + 1.0, 0.0))
+        # eq. 22, attitude: eta~ from the trace, 0.5 sqrt(max(tr R~ + 1, 0))
+        trace = Rt[b, 0, 0] + Rt[b, 1, 1] + Rt[b, 2, 2] + 1.0
+        if trace < 0.0:  # not max(): its overload is one more function to compile
+            trace = 0.0
+        eta[b] = 0.5 * math.sqrt(trace)
         if not eta[b] >= ETA_FALLBACK:
             regular = False
     for b in range(nb):
@@ -110,9 +85,41 @@ def body_errors(R: np.ndarray, p: np.ndarray, v: np.ndarray, R_d: np.ndarray,
             e[b, 4] = (Rt[b, 0, 2] - Rt[b, 2, 0]) / eta[b] * 0.25
             e[b, 5] = (Rt[b, 1, 0] - Rt[b, 0, 1]) / eta[b] * 0.25
         else:  # near 180 deg: the robust extraction, in the hemisphere eta~ >= 0
-            x, y, z, w = _robust_quaternion(Rt, b)
-            sign = -1.0 if w < 0.0 else 1.0
-            e[b, 3], e[b, 4], e[b, 5], eta[b] = sign * x, sign * y, sign * z, sign * w
+            # the quaternion (x, y, z, w) of R~_i, in (e[b, 3:6], eta[b]): Eigen's
+            # Quaternion(Matrix3) (Shepperd's largest-pivot method, as pin.Quaternion)
+            t = Rt[b, 0, 0] + Rt[b, 1, 1] + Rt[b, 2, 2]
+            if t > 0.0:
+                t = math.sqrt(t + 1.0)
+                eta[b] = 0.5 * t
+                t = 0.5 / t
+                e[b, 3] = (Rt[b, 2, 1] - Rt[b, 1, 2]) * t
+                e[b, 4] = (Rt[b, 0, 2] - Rt[b, 2, 0]) * t
+                e[b, 5] = (Rt[b, 1, 0] - Rt[b, 0, 1]) * t
+            else:
+                i = 0
+                if Rt[b, 1, 1] > Rt[b, 0, 0]:
+                    i = 1
+                if Rt[b, 2, 2] > Rt[b, i, i]:
+                    i = 2
+                j = (i + 1) % 3
+                k = (j + 1) % 3
+                t = math.sqrt(Rt[b, i, i] - Rt[b, j, j] - Rt[b, k, k] + 1.0)
+                e[b, 3 + i] = 0.5 * t
+                t = 0.5 / t
+                eta[b] = (Rt[b, k, j] - Rt[b, j, k]) * t
+                e[b, 3 + j] = (Rt[b, j, i] + Rt[b, i, j]) * t
+                e[b, 3 + k] = (Rt[b, k, i] + Rt[b, i, k]) * t
+            # normalised, then turned into the hemisphere eta~ >= 0
+            norm = math.sqrt(e[b, 3] * e[b, 3] + e[b, 4] * e[b, 4] + e[b, 5] * e[b, 5]
+                             + eta[b] * eta[b])
+            if norm > 0.0:
+                for k in range(3, 6):
+                    e[b, k] = e[b, k] / norm
+                eta[b] = eta[b] / norm
+            sign = -1.0 if eta[b] < 0.0 else 1.0
+            for k in range(3, 6):
+                e[b, k] = sign * e[b, k]
+            eta[b] = sign * eta[b]
         # eq. 21, 23: s_i = v_d,i - v_i + Lambda_i e_i
         for k in range(6):
             s[b, k] = lam[b, k] * e[b, k] + v_d[b, k] - v[b, k]
@@ -120,7 +127,7 @@ def body_errors(R: np.ndarray, p: np.ndarray, v: np.ndarray, R_d: np.ndarray,
         e_norm[b, 1] = math.sqrt(e[b, 3] * e[b, 3] + e[b, 4] * e[b, 4] + e[b, 5] * e[b, 5])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def restoring_forces(R: np.ndarray, e: np.ndarray, s: np.ndarray, theta_hat: np.ndarray,
                      k_v: np.ndarray, k_p: np.ndarray, ee_body: int, Y: np.ndarray,
                      f_r: np.ndarray, theta_step: np.ndarray) -> None:
@@ -161,7 +168,7 @@ def restoring_forces(R: np.ndarray, e: np.ndarray, s: np.ndarray, theta_hat: np.
             theta_step[b, j] = acc
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def estimate_update(theta_hat: np.ndarray, theta_step: np.ndarray, gain: np.ndarray,
                     dt: float, lo: np.ndarray, hi: np.ndarray, saturated: np.ndarray) -> None:
     """theta_hat += dt K_theta^-1 Y'^T s (eq. 25, 27; explicit Euler over dt; gain the
