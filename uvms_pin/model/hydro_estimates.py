@@ -3,6 +3,7 @@ centre of buoyancy, added mass (ellipsoid / strip theory) and drag (Fossen 2011,
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -32,13 +33,22 @@ CD_SPHERE = 0.47
 LINEAR_DAMPING_REFERENCE_SPEED = 0.1
 
 
+@functools.cache
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The n-point Gauss-Legendre nodes and weights on [-1, 1], read only, computed once
+    (an eigenvalue problem of size n: 40 ms for n = 200, once per process, not per shape)."""
+    nodes, weights = np.polynomial.legendre.leggauss(n)
+    nodes.flags.writeable = weights.flags.writeable = False
+    return nodes, weights
+
+
 def _ellipsoid_coefficients(a: float, b: float, c: float) -> tuple[np.ndarray, np.ndarray]:
     """Lamb's integrals alpha_0, beta_0, gamma_0 of an ellipsoid with semi-axes a, b, c.
 
     alpha_0 = a b c int_0^inf du / ((a^2 + u) Delta), Delta = sqrt((a^2+u)(b^2+u)(c^2+u))
     (Lamb, Hydrodynamics, 1932, Sec. 114), by Gauss-Legendre on u = s^2 / (1 - s)^2.
     """
-    nodes, weights = np.polynomial.legendre.leggauss(200)
+    nodes, weights = _gauss_legendre(200)
     s = 0.5 * (nodes + 1.0)
     w = 0.5 * weights
     u = (s / (1.0 - s)) ** 2
