@@ -8,8 +8,9 @@ campaigns of :data:`PARTS` (:func:`part_sizes`): the paper's schemes 1 and 2 and
 BlueROV2 Heavy + Alpha 5 hover and push, shortened to ``--duration`` s and recorded at
 20 Hz, with random parameters (restoring estimates, gains, added mass, currents, floor
 stiffness, sensor noise, seeds) and random faults: a thruster off / stuck / efficiency /
-reversed (a ``fault`` axis), a force-sensor bias and dropout, a current gust (drawn values
-and times).  2 % of the runs (at least 2) diverge on purpose: a 200-400 m/s current gust
+reversed (a ``fault`` axis), a force-sensor bias and dropout, a current gust, a locked
+joint with pose, encoder and velocity faults under detected knowledge (drawn values and
+times).  2 % of the runs (at least 2) diverge on purpose: a 200-400 m/s current gust
 at a drawn time trips the divergence checks within 0.1 s.  Each part runs as its own
 ``python -m uvms_pin.campaign`` (``uvms-pin sweep``) process on ``--jobs`` local worker
 processes, one part after the other; every sweep's folder is ``OUT/parts/<part>/out``.
@@ -50,10 +51,12 @@ fails.  A worker's RSS steps up by up to 7 MB within its first few runs (code pa
 the first time: the push's first contact or fault kinds), then stays flat: +0.1 MB over
 the 29 runs after the warm-up of a 39-run sweep.  A leak of what a run builds -- its
 simulator and result kept alive -- costs 0.36-0.62 MB a run (measured by keeping them, in
-one process), so between the windows of the 1000-run soak's smallest part (98 runs a
-worker on 2 workers: the windows' ends about 70 runs apart) a leak shows 25-43 MB, in its
-largest (196 runs a worker, about 150 apart) 54-92 MB.  16 MB lies between: twice the
-warm-up step, below the smallest leak.  The 40-run test's
+one process), so between the windows of a 1000-run soak's part of 196 runs (98 a worker
+on 2 workers: the windows' ends about 70 runs apart) a leak shows 25-43 MB, in its largest
+(294 runs, 147 a worker, about 110 apart) 40-68 MB; its smallest (98 runs, 49 a worker,
+about 30 apart) would show 11-19 MB, so there the bound may miss it, and the larger parts,
+whose workers run the same code, are the ones that catch it.  16 MB lies between: twice
+the warm-up step, below the leak of every part but the smallest.  The 40-run test's
 workers make 1-8 runs, too few to judge growth; it checks the peaks, and the growth check
 on synthetic traces (a leak of 0.5 MB a run fails).
 """
@@ -191,6 +194,30 @@ def _push_thrusters(d: float) -> tuple[dict, list[dict]]:
          "distribution": "seed"}]
 
 
+def _push_state_faults(d: float) -> tuple[dict, list[dict]]:
+    """The push with a locked elbow, a pose dropout, biased encoders and lagging velocities,
+    the faults known by detection (the detector watches the T200s' currents)."""
+    faults = [{"component": "joint", "name": "alpha_axis_c", "kind": "locked",
+               "start": 0.5 * d},
+              {"component": "vehicle_pose", "kind": "dropout", "start": 0.2 * d,
+               "end": 0.4 * d},
+              {"component": "joint_encoders", "kind": "bias", "value": [0.0] * 4,
+               "start": 0.3 * d},
+              # 1 period: 2 (10 ms) make the push's adaptive VD loop unstable (docs/faults.md)
+              {"component": "velocity", "kind": "delay", "periods": 1, "start": 0.1 * d}]
+    return {"faults": faults, "system.actuators.fault_knowledge": "detected"}, [
+        _start(d, 0.1, 0.9, name="lock_start"),
+        {"name": "pose_dropout_start", "path": "faults[1].start", "distribution": "uniform",
+         "low": 0.05 * d, "high": 0.45 * d},
+        {"name": "pose_dropout_end", "path": "faults[1].end", "distribution": "uniform",
+         "low": 0.5 * d, "high": 0.95 * d},
+        {"name": "encoder_bias", "path": "faults[2].value", "distribution": "uniform",
+         "low": -0.02, "high": 0.02, "size": 4},
+        {"name": "delay_start", "path": "faults[3].start", "distribution": "uniform",
+         "low": 0.0, "high": 0.8 * d},
+        _current(0.1), _floor()]
+
+
 def _paper_gust(d: float) -> tuple[dict, list[dict]]:
     fault = {"component": "current", "kind": "gust", "value": [0.0, 0.0, 0.0],
              "ramp_s": 0.2 * d, "start": 0.3 * d}
@@ -217,8 +244,11 @@ PARTS = (
          _paper_sensor),
     Part("hover_thrusters", "bluerov2_alpha5_hover.yaml", 0.2,
          "thruster off/stuck/efficiency/reversed, ideal knowledge", _hover_thrusters),
-    Part("push_thrusters", "bluerov2_alpha5_push.yaml", 0.4,
+    Part("push_thrusters", "bluerov2_alpha5_push.yaml", 0.3,
          "thruster off/stuck/efficiency/reversed, no knowledge", _push_thrusters),
+    Part("push_state_faults", "bluerov2_alpha5_push.yaml", 0.1,
+         "locked elbow, pose dropout, encoder bias, velocity delay; detected knowledge",
+         _push_state_faults),
     Part("paper_gust", "paper_scheme1.yaml", 0.2, "current gust", _paper_gust),
     Part("diverge", "paper_scheme1.yaml", 0.0, "200-400 m/s current gust (diverges)",
          _diverge, diverges=True),

@@ -201,7 +201,7 @@ def test_part_sizes() -> None:
         sizes = soak.part_sizes(n)
         assert sum(sizes.values()) == n and min(sizes.values()) >= 1
         assert sizes["diverge"] == max(2, round(0.02 * n))
-    assert soak.part_sizes(1000)["push_thrusters"] == 392
+    assert soak.part_sizes(1000)["push_thrusters"] == 294
     with pytest.raises(ValueError, match="at least"):
         soak.part_sizes(5)
 

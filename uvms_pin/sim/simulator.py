@@ -378,7 +378,8 @@ class Run:
                 f"{config_label(self.system.config)}: simulation unstable at t = {t:.4f} s: |zeta| "
                 f"jumped from {math.sqrt(history[0]):.3g} to {math.sqrt(speed2):.3g} within "
                 f"{len(history) * GROWTH_EVERY * self.dt:g} s. Reduce simulation.dt or soften "
-                "the contact stiffness.", t, -1)
+                "the contact stiffness; or the closed loop itself is unstable (gains too high "
+                "for the control period, a sensor's delay fault).", t, -1)
 
     def result(self) -> Result:
         """The records so far as a :class:`Result`."""
