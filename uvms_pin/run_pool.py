@@ -116,8 +116,9 @@ def run_in_workers(targets: Sequence[tuple[str, Path]], jobs: int, quiet: bool,
     every worker's) and its :class:`RunReport`.
 
     Raises:
-        UvmsError: a config is refused (then nothing runs), or a run fails (after the
-            reports of the runs before it are yielded).
+        UvmsError: a config is refused (then nothing runs), or a run fails: its worker
+            runs nothing more, the others finish theirs, and the first failure is raised
+            after their reports.
         KeyboardInterrupt: Ctrl-C: every worker is interrupted, and its run's output folder
             left as it was.
     """
@@ -157,10 +158,15 @@ def run_in_workers(targets: Sequence[tuple[str, Path]], jobs: int, quiet: bool,
         for _, conn in workers:
             conn.send("go")
         error = None
+        stopped = set()            # workers whose run failed: they run nothing after it
         for i in range(len(targets)):
-            kind, _, payload = _receive(workers[i % jobs][1])
+            w = i % jobs
+            if w in stopped:
+                continue
+            kind, _, payload = _receive(workers[w][1])
             if kind == "failed":
                 error = error or payload
+                stopped.add(w)
                 continue
             yield (warnings_before if i == 0 else []), payload
         if error is not None:

@@ -97,3 +97,27 @@ def test_ctrl_c_of_a_parallel_run_leaves_the_folders_as_they_were(tmp_path):
     assert "interrupted (Ctrl-C)" in err and "Traceback" not in err
     assert not (out / "a").exists() and not (out / "b").exists()
     assert list(out.iterdir()) == []
+
+
+def test_a_run_that_fails_stops_its_worker_and_the_others_finish(tmp_path, capsys):
+    """Three configs on two workers: the first diverges (a 300 m/s gust), so its worker
+    runs nothing more (the third); the second finishes and is printed; exit 2 names the
+    divergence."""
+    import yaml
+
+    cfg = tmp_path / "cfg"
+    bad = short_config(cfg, "bad", "paper_scheme1.yaml", duration=0.5)
+    raw = yaml.safe_load(bad.read_text())
+    raw["faults"] = [{"component": "current", "kind": "gust", "value": [300.0, 0.0, 0.0],
+                      "start": 0.1}]
+    bad.write_text(yaml.safe_dump(raw))
+    good = short_config(cfg, "good", "paper_release.yaml", duration=0.3)
+    third = short_config(cfg, "third", "paper_release.yaml", duration=0.3)
+    out = tmp_path / "X"
+    assert main(["run", str(bad), str(good), str(third), "--out", str(out),
+                 "--jobs", "2"]) == 2
+    captured = capsys.readouterr()
+    assert "diverged" in captured.err or "unstable" in captured.err, captured.err
+    assert "X/good/results.npz" in captured.out
+    assert (out / "good" / "results.npz").is_file()
+    assert not (out / "bad").exists() and not (out / "third").exists()
