@@ -398,12 +398,43 @@ def test_a_fault_axis_draws_one_event_a_run_and_the_report_counts_per_kind(tmp_p
     assert {"lost.name", "lost.kind", "lost.start"} <= set(header) and len(rows) == 4
 
 
-def test_a_fault_axis_without_a_kind_is_refused(tmp_path) -> None:
+@pytest.mark.parametrize("axis, message", [
+    ({"names": ["t1"], "kinds": []}, "at least one kind"),
+    ({"kinds": ["off"]}, "on a thruster needs at least one name"),
+    ({"component": "force_sensor", "names": ["f"], "kinds": ["dropout"]},
+     "a force_sensor is the only one; expected no names"),
+    ({"component": "sonar", "kinds": ["dropout"]}, "component 'sonar'; expected one of"),
+    ({"component": "force_sensor", "kinds": ["dropout"], "lasts_s": 0.0},
+     "lasts_s 0.0; expected a length > 0 s"),
+])
+def test_a_bad_fault_axis_is_refused(tmp_path, axis, message) -> None:
     data = {"name": "bad", "base": str(BASE), "samples": 1, "seed": 1,
             "parameters": [{"name": "f", "path": "faults", "distribution": "fault",
-                            "names": ["t1"], "kinds": [], "low": 0.0, "high": 1.0}]}
-    with pytest.raises(ConfigError, match="at least one name and one kind"):
+                            "low": 0.0, "high": 1.0, **axis}]}
+    with pytest.raises(ConfigError, match=message):
         load_campaign(write_campaign(tmp_path, data))
+
+
+def test_a_fault_axis_draws_a_sensor_fault_of_a_given_length_and_value(tmp_path) -> None:
+    """An unnamed component: a force-sensor dropout of 0.2 s or a bias of its value, at a
+    drawn start; the table has no name column for it, and the runs run."""
+    data = {"name": "sensor", "base": str(ROOT / "configs" / "paper_scheme2.yaml"),
+            "samples": 4, "seed": 5, "overrides": {"simulation.duration": 0.5},
+            "parameters": [
+                {"name": "sensor", "path": "faults", "distribution": "fault",
+                 "component": "force_sensor", "kinds": ["dropout", "bias"],
+                 "low": 0.1, "high": 0.3, "lasts_s": 0.2, "value": [0.0, 0.0, 5.0]}]}
+    path = write_campaign(tmp_path, data)
+    plan = make_plan(load_campaign(path), dry_run=False)
+    for run in plan.runs:
+        [fault] = run.config["faults"]
+        assert "name" not in fault and fault["component"] == "force_sensor"
+        assert fault["end"] == pytest.approx(fault["start"] + 0.2, abs=1e-12)
+        assert ("value" in fault) == (fault["kind"] == "bias")
+        assert "sensor.name" not in run.columns and "sensor.kind" in run.columns
+    assert {run.config["faults"][0]["kind"] for run in plan.runs} == {"dropout", "bias"}
+    outcome = run_campaign(path, tmp_path / "out", serial=True, progress=False)
+    assert outcome.n_executed == 4 and outcome.n_failed == 0
 
 
 def test_a_diverged_run_has_its_time_in_the_table():

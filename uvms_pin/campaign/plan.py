@@ -59,12 +59,17 @@ class ResolvedParameter:
         if d == "seed":
             return int(seed_value)
         if d == "fault":    # one event: a part, a kind, a start (the faults: list)
-            name = p.names[min(int(u[0] * len(p.names)), len(p.names) - 1)]
             kind = p.kinds[min(int(u[1] * len(p.kinds)), len(p.kinds) - 1)]
-            fault = {"component": p.component or "thruster", "name": name, "kind": kind,
+            fault = {"component": p.component or "thruster", "kind": kind,
                      "start": float(p.low + (p.high - p.low) * u[2])}
+            if p.names:
+                fault["name"] = p.names[min(int(u[0] * len(p.names)), len(p.names) - 1)]
+            if p.lasts_s is not None:
+                fault["end"] = fault["start"] + float(p.lasts_s)
             if p.factor is not None and kind == "efficiency":  # the others take none
                 fault["factor"] = float(p.factor)
+            if p.value is not None and kind in ("bias", "gust", "moved"):
+                fault["value"] = [float(v) for v in p.value]
             return [fault]
         if d == "horizontal":
             lo, hi = p.direction_deg or (0.0, 360.0)
@@ -93,7 +98,8 @@ class ResolvedParameter:
         label = self.spec.label
         out: dict[str, Any] = {}
         if self.spec.distribution == "fault":
-            return {f"{label}.{key}": value[0][key] for key in ("name", "kind", "start")}
+            return {f"{label}.{key}": value[0][key] for key in ("name", "kind", "start")
+                    if key in value[0]}
         if self.spec.distribution == "horizontal":
             out[f"{label}.speed"] = math.hypot(value[0], value[1])
             out[f"{label}.direction_deg"] = math.degrees(math.atan2(value[1], value[0])) % 360.0

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import from_dict, read_yaml
+from ..config.fault_schema import FAULT_KINDS, NAMED
 from ..errors import ConfigError
 from ..loading.config_loader import load_config
 from .config_paths import parse_path
@@ -37,10 +38,11 @@ _KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "horizontal": (("low", "high"), ("direction_deg", "z")),
     "grid": (("values",), ()),
     "seed": ((), ()),
-    "fault": (("names", "kinds", "low", "high"), ("component", "factor")),
+    "fault": (("kinds", "low", "high"), ("names", "component", "factor", "value", "lasts_s")),
 }
 _OPTIONAL_FIELDS = ("low", "high", "mean", "std", "error", "nominal", "size", "values",
-                    "direction_deg", "z", "names", "kinds", "component", "factor")
+                    "direction_deg", "z", "names", "kinds", "component", "factor", "value",
+                    "lasts_s")
 
 
 @dataclass(frozen=True)
@@ -65,10 +67,13 @@ class ParameterSpec:
       U(low, high) and the direction a ~ U(direction_deg) [deg] (default 0..360).
     * ``grid`` (values): every value in turn; several grids make a full factorial.
     * ``seed``: an integer in [0, 2^31) for the config's own random generators.
-    * ``fault`` (names, kinds, low, high): one fault event (a ``faults:`` list of one, the
-      path ``faults``): a ``component`` (default ``thruster``) of one of ``names``, of one
-      of ``kinds``, starting at U(low, high) [s], to the run's end; ``factor`` for an
-      efficiency fault.  Its columns are ``<name>.name``, ``.kind`` and ``.start``.
+    * ``fault`` (kinds, low, high): one fault event (a ``faults:`` list of one, the path
+      ``faults``): a ``component`` (default ``thruster``), one of ``names`` for a
+      component with several parts (a thruster, joint or contact plane; none for the
+      others), of one of ``kinds``, starting at U(low, high) [s], lasting ``lasts_s``
+      seconds or to the run's end; ``factor`` for an efficiency fault, ``value`` for a
+      kind that takes one (a bias, a gust, a plane's shift).  Its columns are
+      ``<name>.name`` (none without names), ``.kind`` and ``.start``.
     """
 
     path: str                                    # e.g. "system.contacts[0].stiffness"
@@ -88,6 +93,8 @@ class ParameterSpec:
     kinds: tuple[str, ...] | None = None         # fault: the kinds drawn from
     component: str | None = None                 # fault: default "thruster"
     factor: float | None = None                  # fault: an efficiency fault's factor
+    value: tuple[float, ...] | None = None       # fault: a bias's, gust's or shift's value
+    lasts_s: float | None = None                 # fault: [s] its length; none: to the end
 
     @property
     def label(self) -> str:
@@ -190,8 +197,21 @@ def _check_parameter(p: ParameterSpec, where: str) -> ParameterSpec:
     if p.size is not None and isinstance(p.nominal, tuple):
         raise ConfigError(f"{where}: give either a list `nominal` or a number and `size`.")
     if d == "fault":
-        if not (p.names and p.kinds):
-            raise ConfigError(f"{where}: a fault axis needs at least one name and one kind.")
+        component = p.component or "thruster"
+        if component not in FAULT_KINDS:
+            raise ConfigError(f"{where}: component {component!r}; expected one of "
+                              f"{list(FAULT_KINDS)}.")
+        if not p.kinds:
+            raise ConfigError(f"{where}: a fault axis needs at least one kind.")
+        if component in NAMED and not p.names:
+            raise ConfigError(f"{where}: a fault axis on a {component} needs at least one "
+                              "name (which of them fails).")
+        if component not in NAMED and p.names:
+            raise ConfigError(f"{where}: names {list(p.names)}: a {component} is the only "
+                              "one; expected no names.")
+        if p.lasts_s is not None and not (math.isfinite(p.lasts_s) and p.lasts_s > 0):
+            raise ConfigError(f"{where}: lasts_s {p.lasts_s}; expected a length > 0 s (or "
+                              "none: to the run's end).")
         if not 0.0 <= p.low <= p.high:
             raise ConfigError(f"{where}: the start range needs 0 <= low <= high, got "
                               f"{p.low}, {p.high}.")
