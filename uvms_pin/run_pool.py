@@ -19,6 +19,7 @@ import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from .console import print_summary, print_warning, read_summary
 from .errors import UvmsError
@@ -43,6 +44,35 @@ class RunReport:
     warnings: tuple[str, ...]
     text: str
     goals_missed: bool
+
+
+# ------------------------------------------------------- what a worker sends the command
+class Ready(NamedTuple):
+    """Every config of the worker passed its checks; the warnings they raised."""
+
+    warnings: list[str]
+
+
+class Refused(NamedTuple):
+    """Config ``index`` was refused (``message``); the warnings raised until then."""
+
+    index: int
+    message: str
+    warnings: list[str]
+
+
+class Done(NamedTuple):
+    """Config ``index`` ran."""
+
+    index: int
+    report: RunReport
+
+
+class Failed(NamedTuple):
+    """The run of config ``index`` failed (``message``); the worker runs nothing more."""
+
+    index: int
+    message: str
 
 
 def prepare_run(config: str, folder: Path):
@@ -139,22 +169,20 @@ def run_in_workers(targets: Sequence[tuple[str, Path]], jobs: int, quiet: bool,
                 process.start()
                 theirs.close()
                 workers.append((process, mine))
-        warnings_before = []
+        warnings_before: list[str] = []        # yielded with the first report
         refusals = []
         for _, conn in workers:                   # every check before the first run
-            kind, *rest = _receive(conn)
-            if kind == "ready":
-                warnings_before += rest[0]
-            else:                                 # ("refused", index, message, warnings)
-                warnings_before += rest[2]
-                refusals.append((rest[0], rest[1]))
+            message: Ready | Refused = _receive(conn)
+            warnings_before += message.warnings
+            if isinstance(message, Refused):
+                refusals.append(message)
         if refusals:
             for _, conn in workers:
                 with contextlib.suppress(OSError):      # a refused worker has ended
                     conn.send("stop")
             for text in warnings_before:
                 print_warning(text)
-            raise UvmsError(min(refusals)[1])
+            raise UvmsError(min(refusals).message)   # the first config refused
         for _, conn in workers:
             conn.send("go")
         error = None
@@ -163,12 +191,15 @@ def run_in_workers(targets: Sequence[tuple[str, Path]], jobs: int, quiet: bool,
             w = i % jobs
             if w in stopped:
                 continue
-            kind, _, payload = _receive(workers[w][1])
-            if kind == "failed":
-                error = error or payload
+            outcome: Done | Failed = _receive(workers[w][1])
+            if isinstance(outcome, Failed):
+                error = error or outcome.message
                 stopped.add(w)
                 continue
-            yield (warnings_before if i == 0 else []), payload
+            yield warnings_before, outcome.report
+            warnings_before = []
+        for text in warnings_before:               # no run finished to carry them
+            print_warning(text)
         if error is not None:
             raise UvmsError(error)
     except BaseException:              # Ctrl-C, a refusal, a failure, or the caller stopped
@@ -212,18 +243,18 @@ def _worker(conn, items: list[tuple[int, str, Path]], quiet: bool, plugins: list
                 for index, config, folder in items:
                     prepared.append((index, prepare_run(config, folder), folder))
             except UvmsError as exc:
-                conn.send(("refused", index, str(exc), [str(w.message) for w in caught]))
+                conn.send(Refused(index, str(exc), [str(w.message) for w in caught]))
                 return
-        conn.send(("ready", [str(w.message) for w in caught]))
+        conn.send(Ready([str(w.message) for w in caught]))
         if conn.recv() != "go":
             return
         for index, simulator, folder in prepared:
             try:
                 report = run_and_report(simulator, folder, quiet, position)
             except UvmsError as exc:
-                conn.send(("failed", index, str(exc)))
+                conn.send(Failed(index, str(exc)))
                 return
-            conn.send(("done", index, report))
+            conn.send(Done(index, report))
     except KeyboardInterrupt:
         sys.exit(130)
     except (BrokenPipeError, EOFError):       # the command is gone

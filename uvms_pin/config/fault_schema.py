@@ -53,6 +53,7 @@ This module reads nothing and checks nothing: :mod:`uvms_pin.loading.checks` che
 
 from __future__ import annotations
 
+import math
 import typing
 from dataclasses import dataclass
 
@@ -95,3 +96,12 @@ class FaultConfig:
     rate_hz: float | None = None                 # spikes: [1/s] mean rate, > 0
     size: float | None = None                    # spikes: each spike's magnitude, > 0
     periods: int | None = None                   # delay: whole control periods, >= 1
+
+    @property
+    def stop(self) -> float:
+        """[s] when it stops acting: ``end``, or infinity (no end: to the run's end)."""
+        return math.inf if self.end is None else float(self.end)
+
+    def active(self, t: float) -> bool:
+        """Whether it acts at t: start <= t < stop."""
+        return self.start <= t < self.stop

@@ -193,7 +193,7 @@ class Actuators:
         #: (joint index, start, end, limit) of each torque_limited fault
         self._joint_faults = tuple(
             (list(joint_names).index(f.name), float(f.start),
-             math.inf if f.end is None else float(f.end), float(f.limit))
+             f.stop, float(f.limit))
             for f in faults if f.component == "joint" and f.kind == "torque_limited")
         self._tau_joints = np.zeros(nv - 6)       # the joints' last command, before limits
         self._start_faults()

@@ -32,7 +32,7 @@ class Current:
     def __init__(self, config: CurrentConfig, faults: Sequence[FaultConfig] = ()) -> None:
         self.config = config
         #: (start, end, velocity, ramp) of each gust
-        self.gusts = tuple((float(f.start), math.inf if f.end is None else float(f.end),
+        self.gusts = tuple((float(f.start), f.stop,
                             np.asarray(f.value, dtype=float), float(f.ramp_s))
                            for f in faults if f.component == "current")
         base = np.asarray(config.velocity, dtype=float)

@@ -23,7 +23,6 @@ Fossen, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2011, Sec. 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -50,7 +49,7 @@ class ThrusterFaults:
     def __init__(self, faults: Sequence[FaultConfig], names: Sequence[str]) -> None:
         index = {name: i for i, name in enumerate(names)}
         self.events = [(index[f.name], FAULT_CODES[f.kind], float(f.start),
-                        math.inf if f.end is None else float(f.end),
+                        f.stop,
                         1.0 if f.factor is None else float(f.factor))
                        for f in faults if f.component == "thruster"]
         n = len(names)

@@ -18,7 +18,6 @@ lock leaves free.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -40,8 +39,7 @@ class JointLocks:
 
     def __init__(self, faults: Sequence[FaultConfig], joint_names: Sequence[str]) -> None:
         index = {name: j for j, name in enumerate(joint_names)}
-        self.events = tuple((index[f.name], float(f.start),
-                             math.inf if f.end is None else float(f.end))
+        self.events = tuple((index[f.name], float(f.start), f.stop)
                             for f in faults if f.component == "joint" and f.kind == "locked")
         self.locked = np.zeros(len(joint_names))
         self.reset()

@@ -17,18 +17,12 @@ Spikes draw from their own seeded stream, so the sensor's noise draws stay as th
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
 
 from ..config.fault_schema import FaultConfig
-
-
-def active(fault: FaultConfig, t: float) -> bool:
-    """Whether ``fault`` acts at t: start <= t < end (no end: to the run's end)."""
-    return fault.start <= t < (math.inf if fault.end is None else fault.end)
 
 
 class SignalFaults:
@@ -62,14 +56,16 @@ class SignalFaults:
         self._history.clear()
         self._rng = np.random.default_rng([*self.seed, 0x53544154])
 
-    def read(self, t: float, signal: np.ndarray) -> tuple[np.ndarray, bool]:
+    def read(self, t: float, signal: np.ndarray, fresh: bool = True
+             ) -> tuple[np.ndarray, bool]:
         """(reading, valid) handed to the controller at the control instant t, for the
-        sensor's ``signal`` (a new array; ``signal`` is not changed)."""
-        now = [f for f in self.faults if active(f, t)]
+        sensor's ``signal`` (a new array; ``signal`` is not changed); ``fresh``: whether
+        ``signal`` is itself a fresh reading (a sensor with dropouts of its own)."""
+        now = [f for f in self.faults if f.active(t)]
         if any(f.kind == "dropout" for f in now):
             reading, valid = (signal.copy() if self._held is None else self._held), False
         else:
-            reading, valid = signal.copy(), True
+            reading, valid = signal.copy(), fresh
             for fault in now:
                 if fault.kind == "bias":
                     reading += self._bias[id(fault)]

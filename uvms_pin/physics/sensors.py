@@ -14,7 +14,6 @@ generators: a run is reproducible bit for bit.
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,7 +21,7 @@ import numpy as np
 from ..config.fault_schema import FaultConfig
 from ..config.schema import ForceSensorConfig, StateSensorConfig
 from ..errors import SensorError
-from .sensor_faults import SignalFaults, active
+from .sensor_faults import SignalFaults
 
 
 class ForceSensor:
@@ -45,9 +44,9 @@ class ForceSensor:
         self.faults = tuple(f for f in faults if f.component == "force_sensor")
         self._bias = {id(f): np.asarray(f.value, dtype=float) for f in self.faults
                       if f.value is not None}
-        self._delays = tuple(f for f in self.faults if f.kind == "delay")
-        depth = max((f.periods for f in self._delays), default=0) + 1
-        self._history: deque[tuple[np.ndarray, bool]] = deque(maxlen=depth)
+        delays = [f for f in self.faults if f.kind == "delay"]
+        # the delay acts on what the controller reads, as a state sensor's does
+        self._delay = SignalFaults(delays, 3, math.nan, (config.seed,)) if delays else None
         self.valid = np.ones(1)
         self.reset()
 
@@ -58,7 +57,8 @@ class ForceSensor:
         self.valid[0] = 1.0
         # the spikes' own stream, so that they leave the noise's draws as they are
         self._spike_rng = np.random.default_rng([self.config.seed, 0x53504B])
-        self._history.clear()
+        if self._delay is not None:
+            self._delay.reset()
 
     def due(self, t: float) -> bool:
         """Whether a sample is due at t (then :meth:`update` takes one)."""
@@ -94,7 +94,7 @@ class ForceSensor:
         """The force this sample reads under the faults active at t; None in a dropout."""
         force = true_force
         for fault in self.faults:
-            if not active(fault, t):
+            if not fault.active(t):
                 continue
             if fault.kind == "dropout":
                 self.valid[0] = 0.0
@@ -112,12 +112,10 @@ class ForceSensor:
         """(reading, valid) handed to the controller at the control instant t: the latest,
         or, in a ``delay`` fault, the one of ``periods`` control instants before (the
         oldest kept, early in a run).  Call it once per control instant."""
-        now = (self.reading.copy(), bool(self.valid[0] == 1.0))
-        if not self._delays:
-            return now
-        self._history.append(now)
-        periods = max((f.periods for f in self._delays if active(f, t)), default=0)
-        return self._history[max(len(self._history) - 1 - periods, 0)]
+        fresh = bool(self.valid[0] == 1.0)
+        if self._delay is None:
+            return self.reading.copy(), fresh
+        return self._delay.read(t, self.reading, fresh)
 
 
 class StateSensor:

@@ -9,7 +9,6 @@ that component (``thrust``, ``force_valid``, ``state_valid``, ``joint_locked``,
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -25,8 +24,7 @@ class FaultTimeline:
     """
 
     def __init__(self, faults: Sequence[FaultConfig]) -> None:
-        self.spans = [(float(f.start), math.inf if f.end is None else float(f.end))
-                      for f in faults]
+        self.spans = [(float(f.start), f.stop) for f in faults]
         self.active = np.zeros(len(self.spans))
 
     def __bool__(self) -> bool:
